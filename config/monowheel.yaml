@@ -1,0 +1,44 @@
+# Monowheel vehicle parameters (ROS 2 parameter file).
+# Generated from monowheel_sim/model/params.py by
+#   python -m monowheel_sim.tools.generate
+# Edit a copy for another vehicle; units are SI, angles in radians.
+sim_node:
+  ros__parameters:
+    wheel_radius:              0.75                 # [m] R: rolling radius of the tyre (wheel centre height) (published)
+    wheel_mass:                35.0                 # [kg] M2: mass of the outer wheel: rim, tyre, rim gear (published)
+    wheel_inertia:             17.7                 # [kg m^2] J2: moment of inertia of the outer wheel about its axle (estimate)
+    body_mass:                 130.0                # [kg] M1: mass of everything on the inner frame: frame, engine, 80 kg rider (published)
+    body_cog_distance:         0.3                  # [m] rho1: distance |O G1| from the wheel centre to the inner body CoG (estimate)
+    body_cog_angle:            1.5707963267948966   # [rad] alpha: angle of O G1 in the frame axes; pi/2 puts G1 below O at theta1 = 0 (estimate)
+    body_inertia:              12.0                 # [kg m^2] J1: moment of inertia of the inner body about its CoG G1 (estimate)
+    rim_drive_radius:          0.7                  # [m] Ri: pitch radius of the internal gear on the rim (estimate)
+    pinion_radius:             0.05                 # [m] r: pitch radius of the driving pinion (must be < Ri) (estimate)
+    gear_ratio:                5.0                  # [1] ie3: reduction from engine shaft to pinion (engine turns ie3 times faster) (estimate)
+    pinion_inertia:            0.002                # [kg m^2] J3: moment of inertia of the pinion about its axis (0 = massless) (estimate)
+    engine_inertia:            0.003                # [kg m^2] Je: moment of inertia of the engine rotor and clutch (0 = massless) (estimate)
+    rolling_resistance_length: 0.009                # [m] s: rolling resistance arm: couple Crr = s * Fy opposing the rolling (estimate)
+    air_drag_coefficient:      0.35                 # [kg/m] k*S: air drag F = k*S*v^2 (k aerodynamic coefficient, S frontal area) (estimate)
+    bearing_damping:           0.5                  # [N m s/rad] c: viscous damping of the frame-to-wheel rollers (estimate)
+    friction_coefficient:      0.9                  # [1] mu: tyre-road friction coefficient (for the no-slip check only) (estimate)
+    gravity:                   9.81                 # [m/s^2] g: gravitational acceleration (standard)
+    max_engine_torque:         10.0                 # [N m] Ce_max: largest engine couple magnitude, drive or engine braking (estimate)
+    max_engine_power:          6000.0               # [W] Pe_max: largest engine power magnitude |Ce * omega_engine| (published)
+    max_brake_torque:          600.0                # [N m] Cb_max: largest brake couple of the frame on the wheel (estimate)
+    # The simulation node's own parameters (monowheel_sim/sim_options.py);
+    # "read-only" ones can only be set at start-up.
+    variant:            "full"               # [-] model variant: full (complete model) or paper (Deliu & Deliu 2009 as printed, corrected) (full or paper, read-only)
+    physics_rate_hz:    1000.0               # [Hz] physics steps per second of sim time (dt = 1/rate) (in (0, 100000], read-only)
+    publish_rate_hz:    100.0                # [Hz] state topics per second of sim time (joint_states, odom, wheel_pose, contact_wrench); rounded to whole physics steps (in (0, 100000])
+    clock_rate_hz:      100.0                # [Hz] /clock messages per second of sim time; rounded to whole physics steps (in (0, 100000])
+    real_time_factor:   1.0                  # [1] sim seconds per wall second; 0 = as fast as possible (in [0, 1000])
+    publish_clock:      true                 # [-] publish /clock (the node owns sim time; other nodes use use_sim_time) (true or false, read-only)
+    cmd_timeout:        0.5                  # [s] sim time without a command after which that command goes to 0; 0 disables (in [0, 3600])
+    publish_markers:    true                 # [-] publish the markers topic (RViz) (true or false)
+    marker_rate_hz:     10.0                 # [Hz] markers per second of sim time; rounded to whole physics steps (in (0, 100000])
+    odom_frame_id:      "odom"               # [-] fixed frame of odom, wheel_pose and markers (REP 105) (non-empty)
+    base_frame_id:      "base_link"          # [-] child frame of odom: the wheel centre, x forward, z up, not rotating (non-empty)
+    contact_frame_id:   "wheel_contact"      # [-] frame of contact_wrench: the contact point, axes parallel to odom (non-empty)
+    initial_theta1:     0.0                  # [rad] frame angle theta1 after start-up and after ~/reset (read at each reset) (finite)
+    initial_theta2:     0.0                  # [rad] wheel angle theta2 after start-up and after ~/reset (read at each reset) (finite)
+    initial_theta1_dot: 0.0                  # [rad/s] frame rate theta1_dot after start-up and after ~/reset (read at each reset) (finite)
+    initial_theta2_dot: 0.0                  # [rad/s] wheel rate theta2_dot after start-up and after ~/reset (read at each reset) (finite)

@@ -1,0 +1,24 @@
+"""Closed-loop control of the monowheel, without ROS: speed tracking and rider safety.
+
+:class:`SpeedController` (reference shaping, model feed-forward, PI with anti-windup, slosh
+damping, the frame supervisor, allocation to engine and brake) is what ``controller_node``
+runs each control period; :func:`frame_bounds` is the supervisor's invariant bound on the wheel
+couple. Sign conventions and the reduced frame pendulum: :mod:`monowheel_sim.control.vehicle`.
+"""
+
+from .controller import ControlOutput, SetpointTimeout, SpeedController, allocate
+from .supervisor import CoupleBounds, frame_bounds, frame_gains
+from .vehicle import FramePendulum, VehicleConstants, wrap_angle
+
+__all__ = [
+    'ControlOutput',
+    'CoupleBounds',
+    'FramePendulum',
+    'SetpointTimeout',
+    'SpeedController',
+    'VehicleConstants',
+    'allocate',
+    'frame_bounds',
+    'frame_gains',
+    'wrap_angle',
+]

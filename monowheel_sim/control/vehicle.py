@@ -1,0 +1,188 @@
+"""Model quantities the controller needs: mass matrix, frame pendulum, cruise and feed-forward.
+
+Everything here follows ``docs/model.md`` (full variant) and the signs of
+:mod:`monowheel_sim.model.dynamics`:
+
+* ``tau`` is the **wheel couple** [N m] of the drivetrain on the wheel, forward positive: the
+  engine gives ``ne * Ce``, the brake ``-Cb`` while the wheel turns forward relative to the
+  frame. The frame receives ``-tau`` (a drive couple tilts it forward, theta1 < 0; braking
+  tilts it backward, theta1 > 0).
+* ``psi`` is the frame's angle from hanging, ``psi = alpha + theta1 - pi/2`` wrapped to
+  (-pi, pi] (equal to theta1 for the default alpha = pi/2); gravity gives the frame the couple
+  ``-P * sin(psi)`` with the pendulum moment ``P = M1 * g * rho1``.
+
+Eliminating the wheel's acceleration from the two equations of motion (paper eq. 18,
+corrected) leaves the frame as a pendulum driven by the wheel couple::
+
+    I_eff * theta1'' = -P sin(psi) - k * tau + k * D + (m12 / m22) * (C_ext - V)
+
+    I_eff = det(M) / m22,   k = (m22 + m12) / m22,   D = c * (theta2' - theta1'),
+    C_ext = s * (M1 + M2) * g * sign(v) + R * kS * v |v|,   V = M1 R rho1 cos(phi) theta1'^2
+
+(``D`` the bearing damping, ``C_ext`` the external resisting couple with the static normal
+force, ``V`` the velocity product of the wheel equation). The controller's supervisor works on
+that reduced pendulum, with its coefficients evaluated at the current state.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+import math
+
+from ..model import MonowheelParams, cruise
+
+__all__ = ['FramePendulum', 'VehicleConstants', 'wrap_angle']
+
+
+def wrap_angle(angle: float) -> float:
+    """Return ``angle`` [rad] wrapped to (-pi, pi]."""
+    a = math.remainder(angle, 2.0 * math.pi)
+    return math.pi if a == -math.pi else a
+
+
+@dataclass(frozen=True)
+class FramePendulum:
+    """The frame's reduced pendulum at one state (SI units; see the module docstring).
+
+    ``external`` is the couple on the frame [N m] that does not depend on ``tau``:
+    ``k * D + (m12 / m22) * (C_ext - V)``. The frame's total non-gravity couple is
+    ``external - k * tau``.
+    """
+
+    psi: float
+    rate: float
+    inertia: float
+    gain: float
+    external: float
+    pendulum_moment: float
+
+    def frame_couple(self, tau: float) -> float:
+        """Non-gravity couple on the frame [N m] (positive tilts backward) for wheel couple tau."""
+        return self.external - self.gain * tau
+
+    def wheel_couple(self, frame_couple: float) -> float:
+        """Inverse of :meth:`frame_couple`: the wheel couple [N m] that gives it."""
+        return (self.external - frame_couple) / self.gain
+
+
+@dataclass(frozen=True)
+class VehicleConstants:
+    """Constant coefficients of the full model that the controller uses.
+
+    Mass matrix (``docs/model.md``, full model): ``m11``, ``m22`` [kg m^2] constant and
+    ``m12 = m12c - m12s * sin(alpha + theta1)``. ``ne`` is the engine-to-wheel ratio,
+    ``pendulum_moment`` P = M1 g rho1 [N m].
+    """
+
+    params: MonowheelParams
+    m11: float
+    m12c: float
+    m12s: float
+    m22: float
+
+    @classmethod
+    def from_params(cls, params: MonowheelParams) -> VehicleConstants:
+        """Compute the coefficients for a vehicle (the same expressions as the model's)."""
+        p = params
+        R, M1, M2, rho1 = p.wheel_radius, p.body_mass, p.wheel_mass, p.body_cog_distance
+        n3, ne = p.pinion_ratio, p.engine_ratio
+        J3, Je = p.pinion_inertia, p.engine_inertia
+        m11 = M1 * rho1**2 + p.body_inertia + J3 * (1 - n3) ** 2 + Je * (1 - ne) ** 2
+        m12c = J3 * n3 * (1 - n3) + Je * ne * (1 - ne)
+        m22 = (M1 + M2) * R**2 + p.wheel_inertia + J3 * n3**2 + Je * ne**2
+        return cls(p, m11, m12c, M1 * rho1 * R, m22)
+
+    @property
+    def ne(self) -> float:
+        """Engine turns per wheel turn relative to the frame, ne = ie3 * Ri / r [1]."""
+        return self.params.engine_ratio
+
+    @property
+    def pendulum_moment(self) -> float:
+        """P = M1 * g * rho1 [N m]."""
+        return self.params.pendulum_moment
+
+    def m12(self, theta1: float) -> float:
+        """Off-diagonal mass-matrix term at frame angle theta1 [kg m^2]."""
+        return self.m12c - self.m12s * math.sin(self.params.body_cog_angle + theta1)
+
+    def psi(self, theta1: float) -> float:
+        """Frame angle from hanging [rad], wrapped to (-pi, pi]."""
+        return wrap_angle(self.params.body_cog_angle + theta1 - 0.5 * math.pi)
+
+    def external_couple(self, speed: float) -> float:
+        """Resisting couple on the wheel at ``speed`` [m/s] (static normal force) [N m].
+
+        Rolling resistance ``s * (M1 + M2) * g`` opposing the motion (0 at rest, where it is
+        static) plus air drag ``R * kS * v |v|``.
+        """
+        p = self.params
+        rolling = p.rolling_resistance_length * p.total_mass * p.gravity
+        rolling = math.copysign(rolling, speed) if speed != 0.0 else 0.0
+        return rolling + p.wheel_radius * p.air_drag_coefficient * speed * abs(speed)
+
+    def pendulum(self, state: Sequence[float]) -> FramePendulum:
+        """Return the frame's reduced pendulum at a state (theta1, theta2, theta1', theta2')."""
+        th1, _, w1, w2 = state
+        p = self.params
+        phi = p.body_cog_angle + th1
+        m12 = self.m12c - self.m12s * math.sin(phi)
+        det = self.m11 * self.m22 - m12 * m12
+        k = (self.m22 + m12) / self.m22
+        damping = p.bearing_damping * (w2 - w1)
+        c_ext = self.external_couple(p.wheel_radius * w2)
+        velocity_product = self.m12s * math.cos(phi) * w1 * w1
+        external = k * damping + (m12 / self.m22) * (c_ext - velocity_product)
+        return FramePendulum(self.psi(th1), w1, det / self.m22, k, external,
+                             self.pendulum_moment)
+
+    # ------------------------------------------------------------------ feed-forward
+
+    def cruise_couple(self, speed: float) -> float:
+        """Wheel couple [N m] that holds ``speed`` [m/s] steady (``model.cruise``), signed.
+
+        ``ne * Ce`` of :func:`monowheel_sim.model.cruise`: rolling resistance, air drag and the
+        bearing loss. Beyond the frame's pendulum moment (no steady cruise) it is capped there.
+        """
+        v = abs(speed)
+        try:
+            ce = cruise(self.params, v).engine_torque
+        except ValueError:
+            ce = (self.pendulum_moment
+                  + self.params.bearing_damping * v / self.params.wheel_radius) / self.ne
+        return math.copysign(self.ne * ce, speed)
+
+    def acceleration_couple(self, acceleration: float) -> float:
+        """Extra wheel couple [N m] for a steady acceleration [m/s^2] (frame at rest relative).
+
+        With theta1'' = 0 the wheel equation gives ``tau = m22 * theta2'' + C_ext + D``.
+        """
+        return self.m22 * acceleration / self.params.wheel_radius
+
+    @property
+    def tilt_inertia(self) -> float:
+        """m12 (at hanging) + m22 [kg m^2]: what the frame's tilt accelerates, see below."""
+        return self.m12(0.5 * math.pi - self.params.body_cog_angle) + self.m22
+
+    def quasi_static_tilt(self, speed: float, acceleration: float = 0.0,
+                          external: float | None = None) -> float:
+        """Frame angle from hanging [rad] at ``speed`` [m/s] and steady ``acceleration``.
+
+        With theta1'' = 0 the frame balances gravity against the external couple and the
+        vehicle's acceleration: ``-P sin(psi) = C_ext + (m12 + m22) * a / R`` (erratum 3 of
+        docs/model.md for a = 0; m12 at hanging). ``external`` replaces C_ext(speed) [N m].
+        Beyond the pendulum moment it returns -+pi/2 (no steady state exists).
+        """
+        c_ext = self.external_couple(speed) if external is None else external
+        couple = c_ext + self.tilt_inertia * acceleration / self.params.wheel_radius
+        ratio = max(-1.0, min(1.0, couple / self.pendulum_moment))
+        return -math.asin(ratio)
+
+    def acceleration_at_tilt(self, psi: float, external: float) -> float:
+        """Inverse of :meth:`quasi_static_tilt`: the steady acceleration [m/s^2] at tilt psi.
+
+        ``external`` is the external couple C_ext [N m]; ``psi`` in [-pi/2, pi/2] [rad].
+        """
+        couple = -self.pendulum_moment * math.sin(psi) - external
+        return couple * self.params.wheel_radius / self.tilt_inertia

@@ -1,0 +1,194 @@
+"""The controller node's own parameters: one declaration for the node, the YAML and the docs.
+
+Each entry of :data:`CONTROLLER_OPTIONS` is a :class:`~monowheel_sim.sim_options.SimOption`
+(the same declaration type as the simulation node's): type, default, unit, range and whether it
+may change at run time. ``controller_node`` builds its ``ParameterDescriptor`` s from it,
+``python -m monowheel_sim.tools.generate`` renders ``config/controller.yaml`` and the table in
+``docs/control.md`` from it, and :func:`check_controller_options` validates a set of values
+(also offline, for :class:`~monowheel_sim.control.SpeedController`). The vehicle parameters
+(:data:`monowheel_sim.model.PARAMETER_SPECS`) are declared by the controller node too. This
+module does not import ROS.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+import json
+import math
+
+from .model.errors import ParameterError
+from .model.params import PARAMETER_SPECS, MonowheelParams
+from .sim_options import SimOption
+
+__all__ = ['CONTROLLER_OPTIONS', 'CONTROLLER_OPTION_NAMES', 'ControllerOptions',
+           'check_controller_options', 'controller_option', 'render_controller_file']
+
+
+def _double(name: str, default: float, unit: str, what: str, low: float, high: float, *,
+            low_open: bool = False, read_only: bool = False) -> SimOption:
+    return SimOption(name, 'double', default, unit, what, low=low, high=high,
+                     low_open=low_open, read_only=read_only)
+
+
+#: Every controller parameter, in the order of the YAML file and the docs table.
+CONTROLLER_OPTIONS: tuple[SimOption, ...] = (
+    _double('control_rate_hz', 100.0, 'Hz', 'control updates (cmd_torque + cmd_brake) per '
+            'second of sim time, clocked by the joint_states stamps', 0.0, 10_000.0,
+            low_open=True),
+    SimOption('use_stamped_cmd_vel', 'bool', False, '-',
+              'subscribe cmd_vel as geometry_msgs/TwistStamped instead of Twist',
+              read_only=True),
+    _double('cmd_timeout', 1.0, 's', 'sim time without a cmd_vel after which the set-point '
+            'goes to 0 (a smooth stop at max_deceleration); 0 disables', 0.0, 3600.0),
+    _double('max_speed', 30.0, 'm/s', 'largest forward speed set-point (larger ones are '
+            'clamped)', 0.0, 1000.0),
+    _double('max_reverse_speed', 3.0, 'm/s', 'largest reverse speed set-point magnitude',
+            0.0, 1000.0),
+    _double('max_acceleration', 1.5, 'm/s^2', 'rate limit of the speed reference while its '
+            'magnitude grows', 0.0, 100.0, low_open=True),
+    _double('max_deceleration', 4.0, 'm/s^2', 'rate limit of the speed reference while its '
+            'magnitude shrinks (the supervisor may brake less)', 0.0, 100.0, low_open=True),
+    _double('max_tracking_error', 0.5, 'm/s', 'the reference never leads the measured speed '
+            'by more than this (a reference governor: no windup while the supervisor limits)',
+            0.0, 100.0, low_open=True),
+    _double('speed_kp', 1.5, '1/s', 'speed loop proportional gain: acceleration command per '
+            'speed error', 0.0, 1000.0),
+    _double('speed_ki', 0.6, '1/s^2', 'speed loop integral gain: acceleration command per '
+            'integrated speed error', 0.0, 1000.0),
+    _double('integral_limit', 1.0, 'm/s^2', 'largest magnitude of the speed loop\'s integral '
+            'term', 0.0, 100.0),
+    SimOption('feed_forward', 'bool', True, '-', 'add the model feed-forward (reference '
+              'acceleration, cruise couple, quasi-static tilt) to the feedback'),
+    _double('frame_stiffness_ratio', 1.0, '1', 'frame loop: stiffness added to the frame '
+            'pendulum by feeding the tilt error back to the wheel couple, in units of the '
+            'gravity stiffness M1*g*rho1', 0.0, 100.0),
+    _double('slosh_damping_ratio', 0.7, '1', 'frame loop: damping ratio of the frame\'s '
+            'swing (slosh), by feeding its rate back to the wheel couple; 0 disables',
+            0.0, 5.0),
+    SimOption('supervisor_enabled', 'bool', True, '-', 'rider-safety supervisor: limit the '
+              'tilt the speed loop may ask for and bound the couples so that the frame stays '
+              'within max_frame_angle (false only to demonstrate the danger)'),
+    _double('max_frame_angle', math.radians(45.0), 'rad', 'largest frame swing from hanging '
+            'the supervisor allows (45 deg)', 0.0, 0.5 * math.pi, low_open=True),
+    _double('supervisor_margin', math.radians(5.0), 'rad', 'the supervisor\'s couple bound '
+            'plans for max_frame_angle minus this (what the reduced frame model leaves out)',
+            0.0, 0.5 * math.pi),
+    _double('max_tilt_command', math.radians(30.0), 'rad', 'largest quasi-static frame tilt '
+            'the speed loop may ask for while the supervisor is on (limits acceleration and '
+            'braking to what the frame can carry)', 0.0, 0.5 * math.pi, low_open=True),
+    _double('reset_speed_jump', 3.0, 'm/s', 'a speed change between two state samples larger '
+            'than this (or time going back) is a sim reset or restart: the controller '
+            'restarts from the measured state', 0.0, 1000.0, low_open=True),
+)
+
+CONTROLLER_OPTION_NAMES: tuple[str, ...] = tuple(o.name for o in CONTROLLER_OPTIONS)
+_BY_NAME = {o.name: o for o in CONTROLLER_OPTIONS}
+
+
+@dataclass(frozen=True)
+class ControllerOptions:
+    """Validated values of every controller parameter (meanings: :data:`CONTROLLER_OPTIONS`).
+
+    Build with :func:`check_controller_options` (``check_controller_options({})`` gives the
+    defaults), so that every value has passed its rule.
+    """
+
+    control_rate_hz: float
+    use_stamped_cmd_vel: bool
+    cmd_timeout: float
+    max_speed: float
+    max_reverse_speed: float
+    max_acceleration: float
+    max_deceleration: float
+    max_tracking_error: float
+    speed_kp: float
+    speed_ki: float
+    integral_limit: float
+    feed_forward: bool
+    frame_stiffness_ratio: float
+    slosh_damping_ratio: float
+    supervisor_enabled: bool
+    max_frame_angle: float
+    supervisor_margin: float
+    max_tilt_command: float
+    reset_speed_jump: float
+
+    @property
+    def period(self) -> float:
+        """Control period [s] of sim time."""
+        return 1.0 / self.control_rate_hz
+
+    @property
+    def planning_angle(self) -> float:
+        """The frame angle the supervisor plans for, max_frame_angle - margin [rad]."""
+        return self.max_frame_angle - self.supervisor_margin
+
+
+def check_controller_options(values: Mapping[str, object]) -> ControllerOptions:
+    """Validate controller parameter values (missing ones take the defaults) and cross-rules.
+
+    Raises :class:`~monowheel_sim.model.ParameterError` naming the parameter: an unknown name,
+    a wrong type or range, ``supervisor_margin >= max_frame_angle`` or
+    ``max_tilt_command > max_frame_angle - supervisor_margin``.
+    """
+    unknown = sorted(set(values) - set(CONTROLLER_OPTION_NAMES))
+    if unknown:
+        msg = f'{unknown[0]}: unknown controller parameter'
+        raise ParameterError(msg)
+    checked = {o.name: o.check(values.get(o.name, o.default)) for o in CONTROLLER_OPTIONS}
+    options = ControllerOptions(**checked)  # type: ignore[arg-type]
+    if not options.supervisor_margin < options.max_frame_angle:
+        msg = (f'supervisor_margin: must be < max_frame_angle ({options.max_frame_angle!r} '
+               f'rad), got {options.supervisor_margin!r}')
+        raise ParameterError(msg)
+    if not options.max_tilt_command <= options.planning_angle:
+        msg = (f'max_tilt_command: must be <= max_frame_angle - supervisor_margin '
+               f'({options.planning_angle!r} rad), got {options.max_tilt_command!r}')
+        raise ParameterError(msg)
+    return options
+
+
+def controller_option(name: str) -> SimOption:
+    """Return the declaration of controller parameter ``name`` (KeyError if there is none)."""
+    return _BY_NAME[name]
+
+
+def _yaml_scalar(value: float | bool | str) -> str:
+    if isinstance(value, bool):
+        return 'true' if value else 'false'
+    if isinstance(value, str):
+        return json.dumps(value)  # a double-quoted JSON string is a valid YAML scalar
+    text = repr(float(value))  # round-trips; YAML needs a dot or exponent for a float
+    return text if any(c in text for c in '.eEn') else text + '.0'
+
+
+def render_controller_file(params: MonowheelParams | None = None,
+                           options: ControllerOptions | None = None,
+                           node_name: str = 'controller_node') -> str:
+    """Render a commented ROS 2 parameter file for ``controller_node``.
+
+    The controller's own parameters (``options``, default values if None) and, if ``params``
+    is given, the vehicle's (the controller uses the same vehicle as the sim).
+    """
+    o = options if options is not None else check_controller_options({})
+    lines = [
+        '# controller_node parameters (ROS 2 parameter file).',
+        '# Generated from monowheel_sim/controller_options.py by',
+        '#   python -m monowheel_sim.tools.generate',
+        '# The vehicle parameters (as in monowheel.yaml) are declared too; pass the same vehicle',
+        '# to both nodes, e.g. with a /** section.',
+        f'{node_name}:',
+        '  ros__parameters:',
+    ]
+    width = max(len(c.name) for c in CONTROLLER_OPTIONS)
+    for c in CONTROLLER_OPTIONS:
+        value = _yaml_scalar(getattr(o, c.name))
+        ro = ', read-only' if c.read_only else ''
+        lines.append(f'    {c.name + ":":<{width + 1}} {value:<22} '
+                     f'# [{c.unit}] {c.description} ({c.rule_text}{ro})')
+    if params is not None:
+        lines.append('    # The vehicle (monowheel_sim/model/params.py).')
+        for spec in PARAMETER_SPECS:
+            lines.append(f'    {spec.name}: {_yaml_scalar(getattr(params, spec.name))}')
+    return '\n'.join(lines) + '\n'

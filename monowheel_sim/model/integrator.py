@@ -1,0 +1,220 @@
+"""Fixed-step integration: classical RK4 with exact stick/slip events.
+
+Inputs are held constant over a step. Within a step the contact mode (which Coulomb elements
+stick, and which way the others slip) is fixed, so RK4 integrates a smooth ODE. When a mode
+stops being valid inside the step (a slipping element's velocity reaches zero, or a stuck
+element's reaction reaches its limit), the instant is located by root finding on the step
+length, the state is advanced to it, a velocity that reached zero is set exactly to zero, and
+the rest of the step is integrated in the new mode. A stuck element's velocity therefore stays
+exactly zero: no chatter and no creep at standstill.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from functools import partial
+import math
+from typing import TYPE_CHECKING
+
+import numpy as np
+import numpy.typing as npt
+
+from .actuators import limit_couples
+from .errors import InputError
+
+if TYPE_CHECKING:
+    from .dynamics import Mode, MonowheelModel, State
+
+__all__ = ['SimulationResult', 'advance', 'simulate', 'step']
+
+#: Most mode changes handled inside one step; beyond it the step finishes in the current mode
+#: (guards against an endless stick-slip cycle at a degenerate state).
+MAX_EVENTS_PER_STEP = 8
+
+Profile = float | Callable[[float], float]
+
+
+def _rk4(model: MonowheelModel, x: State, ce: float, cb: float, mode: Mode, h: float) -> State:
+    """One classical RK4 step of length h in a fixed contact mode."""
+    solve = model.solve
+    th1, th2, w1, w2 = x
+    a1, b1, _, _, _ = solve(x, ce, cb, mode)
+    hh = 0.5 * h
+    x2 = (th1 + hh * w1, th2 + hh * w2, w1 + hh * a1, w2 + hh * b1)
+    a2, b2, _, _, _ = solve(x2, ce, cb, mode)
+    x3 = (th1 + hh * x2[2], th2 + hh * x2[3], w1 + hh * a2, w2 + hh * b2)
+    a3, b3, _, _, _ = solve(x3, ce, cb, mode)
+    x4 = (th1 + h * x3[2], th2 + h * x3[3], w1 + h * a3, w2 + h * b3)
+    a4, b4, _, _, _ = solve(x4, ce, cb, mode)
+    h6 = h / 6.0
+    return (th1 + h6 * (w1 + 2.0 * x2[2] + 2.0 * x3[2] + x4[2]),
+            th2 + h6 * (w2 + 2.0 * x2[3] + 2.0 * x3[3] + x4[3]),
+            w1 + h6 * (a1 + 2.0 * a2 + 2.0 * a3 + a4),
+            w2 + h6 * (b1 + 2.0 * b2 + 2.0 * b3 + b4))
+
+
+def _margin(model: MonowheelModel, x: State, ce: float, cb: float, mode: Mode) -> float:
+    if 0 not in mode and x[3] != 0.0 and x[3] != x[2]:
+        # Only slipping elements away from rest: the margin is their velocity, no solve needed.
+        return model.guard(x, cb, mode, 0.0, 0.0, 0.0, 0.0, 0.0)
+    return model.guard(x, cb, mode, *model.solve(x, ce, cb, mode))
+
+
+def _margin_after(model: MonowheelModel, x: State, ce: float, cb: float, mode: Mode,
+                  h: float) -> float:
+    return _margin(model, _rk4(model, x, ce, cb, mode, h), ce, cb, mode)
+
+
+def _locate(g: Callable[[float], float], g_lo: float, hi: float, g_hi: float) -> float:
+    """Return h in (0, hi] just past the first zero of g, given g(0) = g_lo >= 0 > g_hi = g(hi).
+
+    Illinois regula falsi keeping the bracket, so the result is always on the violated side.
+    """
+    lo = 0.0
+    tol = max(1e-13 * hi, 1e-16)
+    side = 0
+    for _ in range(100):
+        if hi - lo <= tol:
+            break
+        denom = g_lo - g_hi
+        mid = lo + (hi - lo) * (g_lo / denom) if denom > 0.0 else 0.5 * (lo + hi)
+        if not lo < mid < hi:
+            mid = 0.5 * (lo + hi)
+        g_mid = g(mid)
+        if g_mid >= 0.0:
+            lo, g_lo = mid, g_mid
+            if side == -1:
+                g_hi *= 0.5
+            side = -1
+        else:
+            hi, g_hi = mid, g_mid
+            if side == 1:
+                g_lo *= 0.5
+            side = 1
+    return hi
+
+
+def _snap(x: State, mode: Mode) -> State:
+    """Set exactly to zero the velocities of slipping elements that have just crossed zero."""
+    th1, th2, w1, w2 = x
+    sr, sb = mode
+    stop_r = sr != 0 and sr * w2 < 0.0
+    stop_b = sb != 0 and sb * (w2 - w1) < 0.0
+    if stop_r:
+        w2 = 0.0
+        if sb == 0 or stop_b:
+            w1 = 0.0  # the brake holds frame and wheel together: both stop
+    if stop_b:
+        w1 = w2
+    return th1, th2, w1, w2
+
+
+def _check_dt(dt: float) -> None:
+    if isinstance(dt, bool) or not isinstance(dt, (int, float)) or not (
+            math.isfinite(dt) and dt > 0.0):
+        msg = f'dt: must be a finite number > 0 s, got {dt!r}'
+        raise InputError(msg)
+
+
+def step(model: MonowheelModel, state: Sequence[float], engine_torque: float,
+         brake_torque: float, dt: float) -> State:
+    """Advance ``state`` by ``dt`` seconds with the couples held constant (RK4 + events).
+
+    ``engine_torque`` Ce [N m] and ``brake_torque`` Cb >= 0 [N m] are used as given: apply the
+    actuator limits first (:func:`~monowheel_sim.model.actuators.limit_couples`).
+    """
+    x = model.check_state(state)
+    ce, cb = model.check_inputs(engine_torque, brake_torque)
+    _check_dt(dt)
+    return advance(model, x, ce, cb, float(dt))
+
+
+def advance(model: MonowheelModel, x: State, ce: float, cb: float, dt: float) -> State:
+    """:func:`step` without the input checks, for callers that have validated the inputs.
+
+    ``x`` must be a tuple of 4 finite floats, ``ce`` and ``cb >= 0`` finite floats and
+    ``dt > 0`` (the sim node's stepper, which validates every command once on arrival, runs a
+    thousand of these per sim second).
+    """
+    left = dt
+    for _ in range(MAX_EVENTS_PER_STEP):
+        mode = model.mode_at(x, ce, cb)
+        x_end = _rk4(model, x, ce, cb, mode, left)
+        g_end = _margin(model, x_end, ce, cb, mode)
+        if g_end >= 0.0:
+            return x_end
+        g_start = _margin(model, x, ce, cb, mode)
+        if g_start < 0.0:
+            return x_end  # no consistent mode at the start (degenerate): nothing to locate
+        h = _locate(partial(_margin_after, model, x, ce, cb, mode), g_start, left, g_end)
+        x = _snap(_rk4(model, x, ce, cb, mode, h), mode)
+        left -= h
+        if left <= 1e-15 * dt:
+            return x
+    return _rk4(model, x, ce, cb, model.mode_at(x, ce, cb), left)
+
+
+@dataclass(frozen=True)
+class SimulationResult:
+    """Sampled trajectory of :func:`simulate`.
+
+    ``time`` (n+1,) in s, ``state`` (n+1, 4) in the model's state order, and the couples
+    actually applied over each step, ``engine_torque`` and ``brake_torque`` (n+1,) in N m (the
+    last sample repeats the final step's value).
+    """
+
+    time: npt.NDArray[np.float64]
+    state: npt.NDArray[np.float64]
+    engine_torque: npt.NDArray[np.float64]
+    brake_torque: npt.NDArray[np.float64]
+
+
+def _as_profile(value: Profile, name: str) -> Callable[[float], float]:
+    if callable(value):
+        return value
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        msg = f'{name}: must be a number or a function of time, got {value!r}'
+        raise InputError(msg)
+    constant = float(value)
+    return lambda _t: constant
+
+
+def simulate(model: MonowheelModel, duration: float, *, dt: float = 1e-3,
+             engine_torque: Profile = 0.0, brake_torque: Profile = 0.0,
+             initial_state: Sequence[float] = (0.0, 0.0, 0.0, 0.0),
+             apply_limits: bool = True) -> SimulationResult:
+    """Simulate ``duration`` seconds in fixed steps of ``dt``.
+
+    The couples are constants or functions of time t [s], sampled at the start of each step and
+    held over it. With ``apply_limits`` (the default) they pass the vehicle's actuator limits
+    (:func:`~monowheel_sim.model.actuators.limit_couples`) at the state of the step's start.
+    """
+    if isinstance(duration, bool) or not isinstance(duration, (int, float)) or not (
+            math.isfinite(duration) and duration >= 0.0):
+        msg = f'duration: must be a finite number >= 0 s, got {duration!r}'
+        raise InputError(msg)
+    _check_dt(dt)
+    n = max(0, math.ceil(duration / dt - 1e-9))
+    ce_of, cb_of = _as_profile(engine_torque, 'engine_torque'), _as_profile(
+        brake_torque, 'brake_torque')
+    x = model.check_state(initial_state)
+    time = np.arange(n + 1, dtype=float) * dt
+    states = np.empty((n + 1, 4))
+    ces = np.empty(n + 1)
+    cbs = np.empty(n + 1)
+    states[0] = x
+
+    def couples(t: float, x: State) -> tuple[float, float]:
+        ce, cb = float(ce_of(t)), float(cb_of(t))
+        if apply_limits:
+            return limit_couples(model.params, ce, cb, model.engine_speed(x))
+        return ce, cb
+
+    for k in range(n):
+        ce, cb = couples(float(time[k]), x)
+        ces[k], cbs[k] = ce, cb
+        x = advance(model, x, ce, cb, dt)
+        states[k + 1] = x
+    ces[n], cbs[n] = (ces[n - 1], cbs[n - 1]) if n else couples(0.0, x)
+    return SimulationResult(time, states, ces, cbs)

@@ -1,0 +1,242 @@
+"""Vehicle parameters: the one place where each parameter's name, unit, default and rule live.
+
+:class:`MonowheelParams` is a frozen dataclass; every field carries a :class:`ParamSpec` in its
+metadata. The ROS node's parameter descriptors, ``config/monowheel.yaml`` and the parameter table
+in ``docs/model.md`` are all generated from (or checked against) :data:`PARAMETER_SPECS`, so a
+name, unit or range is never written twice.
+
+The default vehicle is of the WarHorse / McLean single-seat class. ``basis`` says which numbers
+are typical published figures of that class (overall size, masses, power) and which are
+engineering estimates (CoG position, inertias, drivetrain, losses).
+
+Symbols follow Deliu & Deliu, "Monowheel Dynamics", RECENT 10(3), 2009 (the "paper").
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+import dataclasses
+from dataclasses import dataclass, field
+import math
+from typing import Any, Literal
+
+from .errors import ParameterError
+
+__all__ = ['PARAMETER_NAMES', 'PARAMETER_SPECS', 'MonowheelParams', 'ParamSpec', 'finite_real']
+
+Rule = Literal['positive', 'nonnegative', 'range']
+Basis = Literal['published', 'estimate', 'standard']
+
+
+@dataclass(frozen=True)
+class ParamSpec:
+    """Declaration of one vehicle parameter.
+
+    ``rule`` is ``'positive'`` (> 0), ``'nonnegative'`` (>= 0) or ``'range'`` (finite and within
+    ``[low, high]``). ``high`` is an upper sanity bound for every rule (inclusive); it keeps typos
+    such as a mass in grams from producing a plausible-looking but absurd vehicle.
+    """
+
+    name: str
+    default: float
+    unit: str
+    symbol: str
+    description: str
+    rule: Rule
+    high: float
+    basis: Basis
+    low: float = 0.0
+
+    def check(self, value: object) -> float:
+        """Return ``value`` as a float, or raise :class:`ParameterError` naming the rule."""
+        x = finite_real(self.name, value)
+        if self.rule == 'positive' and not x > 0.0:
+            msg = f'{self.name}: must be > 0 {self.unit}, got {x!r}'
+            raise ParameterError(msg)
+        if self.rule == 'nonnegative' and not x >= 0.0:
+            msg = f'{self.name}: must be >= 0 {self.unit}, got {x!r}'
+            raise ParameterError(msg)
+        if self.rule == 'range' and not self.low <= x:
+            msg = f'{self.name}: must be in [{self.low}, {self.high}] {self.unit}, got {x!r}'
+            raise ParameterError(msg)
+        if x > self.high:
+            msg = f'{self.name}: must be <= {self.high} {self.unit}, got {x!r}'
+            raise ParameterError(msg)
+        return x
+
+    @property
+    def rule_text(self) -> str:
+        """Human-readable rule, for error messages and the docs table."""
+        if self.rule == 'positive':
+            return f'> 0, <= {self.high:g}'
+        if self.rule == 'nonnegative':
+            return f'>= 0, <= {self.high:g}'
+        return f'[{self.low:g}, {self.high:g}]'
+
+
+def finite_real(name: str, value: object) -> float:
+    """Return ``value`` as a float if it is a finite int or float (not a bool).
+
+    Otherwise raise :class:`ParameterError` naming ``name``; shared by every parameter
+    declaration (vehicle, node and controller options) so the rule is written once.
+    """
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        msg = f'{name}: must be a real number, got {type(value).__name__} {value!r}'
+        raise ParameterError(msg)
+    x = float(value)
+    if not math.isfinite(x):
+        msg = f'{name}: must be finite, got {x!r}'
+        raise ParameterError(msg)
+    return x
+
+
+def _p(default: float, unit: str, symbol: str, description: str, rule: Rule, high: float,
+       basis: Basis, low: float = 0.0) -> Any:
+    # The field name is filled in from the dataclass below, so it is written once.
+    spec = ParamSpec('', default, unit, symbol, description, rule, high, basis, low)
+    return field(default=default, metadata={'spec': spec})
+
+
+@dataclass(frozen=True)
+class MonowheelParams:
+    """Physical parameters of a monowheel (SI units, radians).
+
+    Construct with keywords (``MonowheelParams(wheel_radius=0.8)``) or from a mapping with
+    :meth:`from_mapping`, which also rejects unknown keys. Every value is validated in
+    ``__post_init__``; an invalid one raises :class:`ParameterError` (a ``ValueError``) whose
+    message starts with the parameter's name. Derived quantities are properties, so they can
+    never go stale when a field is replaced with :func:`dataclasses.replace`.
+    """
+
+    wheel_radius: float = _p(
+        0.75, 'm', 'R', 'rolling radius of the tyre (wheel centre height)',
+        'positive', 10.0, 'published')
+    wheel_mass: float = _p(
+        35.0, 'kg', 'M2', 'mass of the outer wheel: rim, tyre, rim gear',
+        'positive', 1e4, 'published')
+    wheel_inertia: float = _p(
+        17.7, 'kg m^2', 'J2', 'moment of inertia of the outer wheel about its axle',
+        'positive', 1e5, 'estimate')
+    body_mass: float = _p(
+        130.0, 'kg', 'M1', 'mass of everything on the inner frame: frame, engine, 80 kg rider',
+        'positive', 1e4, 'published')
+    body_cog_distance: float = _p(
+        0.30, 'm', 'rho1', 'distance |O G1| from the wheel centre to the inner body CoG',
+        'positive', 10.0, 'estimate')
+    body_cog_angle: float = _p(
+        math.pi / 2, 'rad', 'alpha', 'angle of O G1 in the frame axes; pi/2 puts G1 below O '
+        'at theta1 = 0', 'range', 2 * math.pi, 'estimate', low=-2 * math.pi)
+    body_inertia: float = _p(
+        12.0, 'kg m^2', 'J1', 'moment of inertia of the inner body about its CoG G1',
+        'positive', 1e5, 'estimate')
+    rim_drive_radius: float = _p(
+        0.70, 'm', 'Ri', 'pitch radius of the internal gear on the rim',
+        'positive', 10.0, 'estimate')
+    pinion_radius: float = _p(
+        0.05, 'm', 'r', 'pitch radius of the driving pinion (must be < Ri)',
+        'positive', 10.0, 'estimate')
+    gear_ratio: float = _p(
+        5.0, '1', 'ie3', 'reduction from engine shaft to pinion (engine turns ie3 times faster)',
+        'positive', 1e3, 'estimate')
+    pinion_inertia: float = _p(
+        0.002, 'kg m^2', 'J3', 'moment of inertia of the pinion about its axis (0 = massless)',
+        'nonnegative', 1e3, 'estimate')
+    engine_inertia: float = _p(
+        0.003, 'kg m^2', 'Je', 'moment of inertia of the engine rotor and clutch (0 = massless)',
+        'nonnegative', 1e3, 'estimate')
+    rolling_resistance_length: float = _p(
+        0.009, 'm', 's', 'rolling resistance arm: couple Crr = s * Fy opposing the rolling',
+        'nonnegative', 1.0, 'estimate')
+    air_drag_coefficient: float = _p(
+        0.35, 'kg/m', 'k*S', 'air drag F = k*S*v^2 (k aerodynamic coefficient, S frontal area)',
+        'nonnegative', 100.0, 'estimate')
+    bearing_damping: float = _p(
+        0.5, 'N m s/rad', 'c', 'viscous damping of the frame-to-wheel rollers',
+        'nonnegative', 1e4, 'estimate')
+    friction_coefficient: float = _p(
+        0.9, '1', 'mu', 'tyre-road friction coefficient (for the no-slip check only)',
+        'positive', 5.0, 'estimate')
+    gravity: float = _p(
+        9.81, 'm/s^2', 'g', 'gravitational acceleration',
+        'positive', 100.0, 'standard')
+    max_engine_torque: float = _p(
+        10.0, 'N m', 'Ce_max', 'largest engine couple magnitude, drive or engine braking',
+        'positive', 1e5, 'estimate')
+    max_engine_power: float = _p(
+        6000.0, 'W', 'Pe_max', 'largest engine power magnitude |Ce * omega_engine|',
+        'positive', 1e7, 'published')
+    max_brake_torque: float = _p(
+        600.0, 'N m', 'Cb_max', 'largest brake couple of the frame on the wheel',
+        'positive', 1e6, 'estimate')
+
+    def __post_init__(self) -> None:
+        """Validate every field and the cross-field rules."""
+        for spec in PARAMETER_SPECS:
+            # object.__setattr__ because the dataclass is frozen; this normalises ints to float.
+            object.__setattr__(self, spec.name, spec.check(getattr(self, spec.name)))
+        if not self.pinion_radius < self.rim_drive_radius:
+            msg = (f'pinion_radius: must be < rim_drive_radius ({self.rim_drive_radius!r} m), '
+                   f'got {self.pinion_radius!r}')
+            raise ParameterError(msg)
+        if not self.rim_drive_radius <= self.wheel_radius:
+            msg = (f'rim_drive_radius: must be <= wheel_radius ({self.wheel_radius!r} m), '
+                   f'got {self.rim_drive_radius!r}')
+            raise ParameterError(msg)
+
+    @classmethod
+    def from_mapping(cls, values: Mapping[str, object]) -> MonowheelParams:
+        """Build from a mapping of parameter names to values; missing keys take the defaults.
+
+        Raises :class:`ParameterError` for an unknown key (a typo must never silently fall back
+        to the default) and for any invalid value.
+        """
+        unknown = sorted(set(values) - set(PARAMETER_NAMES))
+        if unknown:
+            msg = (f'{unknown[0]}: unknown vehicle parameter (known: '
+                   f'{", ".join(PARAMETER_NAMES)})')
+            raise ParameterError(msg)
+        return cls(**values)  # type: ignore[arg-type]
+
+    def to_dict(self) -> dict[str, float]:
+        """Return the parameters as a plain ``{name: value}`` dict, in declaration order."""
+        return {spec.name: getattr(self, spec.name) for spec in PARAMETER_SPECS}
+
+    # Derived quantities (paper symbols in brackets).
+
+    @property
+    def total_mass(self) -> float:
+        """Total mass M = M1 + M2 [kg]."""
+        return self.body_mass + self.wheel_mass
+
+    @property
+    def system_cog_distance(self) -> float:
+        """Distance rho of the whole vehicle's CoG from O, M*rho = M1*rho1 [m] (paper's rho)."""
+        return self.body_mass * self.body_cog_distance / self.total_mass
+
+    @property
+    def pinion_ratio(self) -> float:
+        """n3 = Ri / r: pinion turns per wheel turn, both relative to the frame [1]."""
+        return self.rim_drive_radius / self.pinion_radius
+
+    @property
+    def engine_ratio(self) -> float:
+        """Ne = ie3 * Ri / r: engine turns per wheel turn, both relative to the frame [1]."""
+        return self.gear_ratio * self.rim_drive_radius / self.pinion_radius
+
+    @property
+    def pendulum_moment(self) -> float:
+        """M1 * g * rho1: the largest gravity couple the inner body can resist [N m]."""
+        return self.body_mass * self.gravity * self.body_cog_distance
+
+
+def _collect_specs() -> tuple[ParamSpec, ...]:
+    specs = []
+    for f in dataclasses.fields(MonowheelParams):
+        spec = dataclasses.replace(f.metadata['spec'], name=f.name)
+        specs.append(spec)
+    return tuple(specs)
+
+
+#: Every vehicle parameter, in declaration order.
+PARAMETER_SPECS: tuple[ParamSpec, ...] = _collect_specs()
+PARAMETER_NAMES: tuple[str, ...] = tuple(s.name for s in PARAMETER_SPECS)

@@ -1,0 +1,301 @@
+"""State-to-message conversion: the one place that maps the model's numbers onto ROS messages.
+
+Every state topic of ``sim_node`` is built here from one :class:`Sample` (state, couples and the
+model's :class:`~monowheel_sim.model.Evaluation` at one sim time), so all topics published for a
+tick carry the same stamp and agree with each other.
+
+Frames and signs (REP 103 / REP 105): ``odom`` is fixed, its origin on the ground below the
+wheel centre at theta2 = 0, x forward, z up. ``base_link`` is the wheel centre O, axes parallel
+to ``odom`` (it does not pitch: the frame and the wheel hang off it by ``frame_joint`` = theta1
+and ``wheel_joint`` = theta2, both rotations about +y). Slip-free rolling puts O at
+(R * theta2, 0, R). The model's horizontal contact force Fx is along +x, its normal force Fy
+along +z.
+"""
+
+from __future__ import annotations
+
+from array import array
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
+import math
+
+from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import Point, PoseStamped, WrenchStamped
+from nav_msgs.msg import Odometry
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from visualization_msgs.msg import Marker, MarkerArray
+
+from ..model import Evaluation, MonowheelModel, State
+
+__all__ = [
+    'JOINT_NAMES',
+    'ODOM_VARIANCE',
+    'Frames',
+    'Sample',
+    'StateMessages',
+    'diagnostic_array',
+    'diagnostic_status',
+    'joint_efforts',
+    'markers',
+    'stamp',
+]
+
+#: Joint names of ``joint_states``, in state order: the frame (theta1), the wheel (theta2).
+JOINT_NAMES = ('frame_joint', 'wheel_joint')
+
+#: Variance on the diagonal of the odometry covariances. The simulated odometry is the model's
+#: exact slip-free pose and twist (ground truth; the planar model fixes y, z, roll and yaw), so
+#: it carries no noise; a tiny positive value, rather than 0, keeps estimators that invert the
+#: matrix well conditioned.
+ODOM_VARIANCE = 1e-9
+
+
+@dataclass(frozen=True)
+class Frames:
+    """Frame ids of the published messages."""
+
+    odom: str = 'odom'
+    base: str = 'base_link'
+    contact: str = 'wheel_contact'
+
+
+@dataclass(frozen=True)
+class Sample:
+    """What the state topics show at sim time ``stamp_ns``.
+
+    ``couples`` are the limited (Ce, Cb) that acted over the step ending at this time and
+    ``evaluation`` is :meth:`MonowheelModel.evaluate` at ``state`` with them.
+    """
+
+    stamp_ns: int
+    state: State
+    couples: tuple[float, float]
+    evaluation: Evaluation
+
+
+def stamp(ns: int) -> Time:
+    """builtin_interfaces/Time for ``ns`` nanoseconds of sim time."""
+    sec, nanosec = divmod(ns, 1_000_000_000)
+    return Time(sec=sec, nanosec=nanosec)
+
+
+def _set_stamp(t: Time, ns: int) -> None:
+    t.sec, t.nanosec = divmod(ns, 1_000_000_000)
+
+
+def joint_efforts(model: MonowheelModel, sample: Sample) -> tuple[float, float]:
+    """Couples about the joints' axes (+y) on the frame and on the wheel [N m].
+
+    The drivetrain, brake and bearing couples between frame and wheel (``full``: ne*Ce on the
+    wheel with its reaction on the frame; brake and damping on both with opposite signs), and
+    on the wheel also the ground's rolling-resistance couple. Gravity and the contact force Fx
+    are not joint efforts and are left out. In the ``paper`` variant the engine acts on the
+    wheel only and the brake is merged into the wheel's resisting couple, so the frame's effort
+    is 0.
+    """
+    ce = sample.couples[0]
+    ev = sample.evaluation
+    ne = model.params.engine_ratio
+    if model.variant == 'full':
+        w1, w2 = sample.state[2], sample.state[3]
+        internal = ne * ce - ev.brake_couple - model.params.bearing_damping * (w2 - w1)
+        return -internal, internal - ev.rolling_couple
+    return 0.0, ne * ce - ev.rolling_couple
+
+
+def _diagonal(variance: float) -> list[float]:
+    return [variance if i % 7 == 0 else 0.0 for i in range(36)]
+
+
+class StateMessages:
+    """Builds every state message of the node from a :class:`Sample`.
+
+    The messages are allocated once and refilled for each sample (rclpy serialises a message
+    when it is published, so reuse is safe and saves most of the cost of a publish). Each method
+    returns the refilled message; publish it before calling the method again.
+
+    The refill touches as little as possible, since the generated setters check every value:
+    the four state messages share one ``builtin_interfaces/Time`` as their header stamp, and the
+    joint arrays are ``array('d')`` objects updated in place (what the setter would store).
+    """
+
+    def __init__(self, model: MonowheelModel, frames: Frames) -> None:
+        """Prepare the messages for ``model``'s vehicle and the frame ids ``frames``."""
+        self.model = model
+        self._stamp_ns = -1
+        self._clock = Clock()
+        self._stamp = Time()  # the header stamp of every state message
+        self._joints = JointState()
+        self._joints.header.stamp = self._stamp
+        self._joints.name = list(JOINT_NAMES)
+        self._joints.position = array('d', (0.0, 0.0))
+        self._joints.velocity = array('d', (0.0, 0.0))
+        self._joints.effort = array('d', (0.0, 0.0))
+        self._position = self._joints.position
+        self._velocity = self._joints.velocity
+        self._effort = self._joints.effort
+        self._odom = Odometry()
+        self._odom.header.stamp = self._stamp
+        self._odom.pose.pose.orientation.w = 1.0
+        self._odom.pose.covariance = _diagonal(ODOM_VARIANCE)
+        self._odom.twist.covariance = _diagonal(ODOM_VARIANCE)
+        self._odom_position = self._odom.pose.pose.position
+        self._odom_velocity = self._odom.twist.twist.linear
+        self._wheel = PoseStamped()
+        self._wheel.header.stamp = self._stamp
+        self._wheel_position = self._wheel.pose.position
+        self._wheel_orientation = self._wheel.pose.orientation
+        self._wrench = WrenchStamped()
+        self._wrench.header.stamp = self._stamp
+        self._wrench_force = self._wrench.wrench.force
+        self._wrench_torque = self._wrench.wrench.torque
+        self.set_frames(frames)
+
+    def set_frames(self, frames: Frames) -> None:
+        """Use new frame ids from the next message on."""
+        self.frames = frames
+        self._odom.header.frame_id = frames.odom
+        self._odom.child_frame_id = frames.base
+        self._wheel.header.frame_id = frames.odom
+        self._wrench.header.frame_id = frames.contact
+
+    def clock(self, ns: int) -> Clock:
+        """rosgraph_msgs/Clock at ``ns``."""
+        _set_stamp(self._clock.clock, ns)
+        return self._clock
+
+    def _set_sample_stamp(self, ns: int) -> None:
+        if ns != self._stamp_ns:
+            self._stamp_ns = ns
+            _set_stamp(self._stamp, ns)
+
+    def joint_state(self, sample: Sample) -> JointState:
+        """sensor_msgs/JointState: frame_joint (theta1) and wheel_joint (theta2)."""
+        th1, th2, w1, w2 = sample.state
+        self._set_sample_stamp(sample.stamp_ns)
+        self._position[0], self._position[1] = th1, th2
+        self._velocity[0], self._velocity[1] = w1, w2
+        self._effort[0], self._effort[1] = joint_efforts(self.model, sample)
+        return self._joints
+
+    def odometry(self, sample: Sample) -> Odometry:
+        """nav_msgs/Odometry ``odom`` -> ``base_link`` (wheel centre), twist in ``base_link``.
+
+        Pose (R * theta2, 0, R), identity orientation; twist linear.x = R * theta2_dot.
+        """
+        R = self.model.params.wheel_radius
+        self._set_sample_stamp(sample.stamp_ns)
+        self._odom_position.x = R * sample.state[1]
+        self._odom_position.z = R
+        self._odom_velocity.x = R * sample.state[3]
+        return self._odom
+
+    def wheel_pose(self, sample: Sample) -> PoseStamped:
+        """geometry_msgs/PoseStamped of the wheel in ``odom``: centre, rotation theta2 about +y."""
+        R = self.model.params.wheel_radius
+        th2 = sample.state[1]
+        self._set_sample_stamp(sample.stamp_ns)
+        self._wheel_position.x = R * th2
+        self._wheel_position.z = R
+        q = self._wheel_orientation
+        q.y = math.sin(0.5 * th2)
+        q.w = math.cos(0.5 * th2)
+        return self._wheel
+
+    def contact_wrench(self, sample: Sample) -> WrenchStamped:
+        """geometry_msgs/WrenchStamped of the ground on the tyre, at the contact point.
+
+        force.x = Fx (forward +), force.z = Fy (normal, up +), torque.y = -rolling_couple (the
+        rolling-resistance couple opposes forward rolling, which is a rotation about +y).
+        """
+        ev = sample.evaluation
+        self._set_sample_stamp(sample.stamp_ns)
+        self._wrench_force.x = ev.fx
+        self._wrench_force.z = ev.fy
+        self._wrench_torque.y = -ev.rolling_couple
+        return self._wrench
+
+    def markers(self, sample: Sample) -> MarkerArray:
+        """visualization_msgs/MarkerArray in ``odom``: rim, spokes, frame arm, inner-body CoG."""
+        return markers(self.model, sample, self.frames)
+
+
+def _point(marker: Marker, x: float, z: float) -> None:
+    p = Point()
+    p.x, p.z = x, z
+    marker.points.append(p)
+
+
+def markers(model: MonowheelModel, sample: Sample, frames: Frames) -> MarkerArray:
+    """visualization_msgs/MarkerArray in ``odom``: rim, spokes, frame arm and inner-body CoG."""
+    p = model.params
+    R, rho1 = p.wheel_radius, p.body_cog_distance
+    th1, th2 = sample.state[0], sample.state[1]
+    ox, oz = R * th2, R
+    phi = p.body_cog_angle + th1
+    gx, gz = ox + rho1 * math.cos(phi), oz - rho1 * math.sin(phi)
+    st = stamp(sample.stamp_ns)
+
+    def new(mid: int, kind: int, rgba: tuple[float, float, float, float]) -> Marker:
+        m = Marker()
+        m.header.stamp = st
+        m.header.frame_id = frames.odom
+        m.ns = 'monowheel'
+        m.id = mid
+        m.type = kind
+        m.action = Marker.ADD
+        m.pose.orientation.w = 1.0
+        m.color.r, m.color.g, m.color.b, m.color.a = rgba
+        return m
+
+    rim = new(0, Marker.CYLINDER, (0.3, 0.3, 0.3, 0.5))
+    rim.pose.position.x, rim.pose.position.z = ox, oz
+    # A cylinder's axis is its z: turn it onto the axle (+y), a quarter turn about x.
+    rim.pose.orientation.x = rim.pose.orientation.w = math.sqrt(0.5)
+    rim.scale.x = rim.scale.y = 2.0 * R
+    rim.scale.z = 0.1 * R
+    spokes = new(1, Marker.LINE_LIST, (0.1, 0.1, 0.1, 1.0))
+    spokes.scale.x = 0.02 * R
+    for i in range(4):
+        # Rim point at angle theta2 + i*pi/2: a rotation by a about +y takes the point below
+        # the centre, (0, -R) in (x, z), to (-R sin a, -R cos a).
+        a = th2 + 0.5 * math.pi * i
+        _point(spokes, ox, oz)
+        _point(spokes, ox - R * math.sin(a), oz - R * math.cos(a))
+    arm = new(2, Marker.LINE_STRIP, (0.1, 0.4, 0.9, 1.0))
+    arm.scale.x = 0.04 * R
+    _point(arm, ox, oz)
+    _point(arm, gx, gz)
+    cog = new(3, Marker.SPHERE, (0.9, 0.3, 0.1, 1.0))
+    cog.pose.position.x, cog.pose.position.z = gx, gz
+    cog.scale.x = cog.scale.y = cog.scale.z = 0.15 * R
+    return MarkerArray(markers=[rim, spokes, arm, cog])
+
+
+def diagnostic_status(name: str, level: bytes, message: str, hardware_id: str,
+                      values: Mapping[str, object]) -> DiagnosticStatus:
+    """diagnostic_msgs/DiagnosticStatus with ``values`` as key/value strings.
+
+    Floats are written with ``repr`` precision (``%.6g``), booleans as true/false.
+    """
+    kv = []
+    for key, value in values.items():
+        if isinstance(value, bool):
+            text = 'true' if value else 'false'
+        elif isinstance(value, float):
+            text = f'{value:.6g}'
+        else:
+            text = str(value)
+        kv.append(KeyValue(key=key, value=text))
+    return DiagnosticStatus(level=level, name=name, message=message, hardware_id=hardware_id,
+                            values=kv)
+
+
+def diagnostic_array(ns: int, statuses: Iterable[DiagnosticStatus]) -> DiagnosticArray:
+    """diagnostic_msgs/DiagnosticArray stamped with sim time ``ns``."""
+    msg = DiagnosticArray()
+    msg.header.stamp = stamp(ns)
+    msg.status = list(statuses)
+    return msg

@@ -1,0 +1,138 @@
+"""ROS parameter declarations of the nodes, built from the one definition of each parameter.
+
+The vehicle parameters come from :data:`monowheel_sim.model.PARAMETER_SPECS` and each node's own
+from its options (:data:`monowheel_sim.sim_options.SIM_OPTIONS`,
+:data:`monowheel_sim.controller_options.CONTROLLER_OPTIONS`); this module only turns them into
+``ParameterDescriptor`` s and declares them, and validates values with the same ``check``
+functions the offline tools use.
+
+rclpy types a parameter by its default, and would refuse ``wheel_radius: 1`` (an integer) for a
+double. :func:`declare_all` therefore reads the start-up values (all overrides are declared
+automatically, which also lets it reject unknown names such as typos) and re-declares each
+parameter with its static type and descriptor and the value converted to float; at run time
+:func:`as_double` (a pre-set callback) converts integers the same way.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from typing import Any
+
+from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, ParameterType
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+
+from ..model import PARAMETER_SPECS, ParameterError, ParamSpec
+from ..sim_options import SIM_OPTIONS, SimOption
+
+__all__ = ['DOUBLE_NAMES', 'KNOWN_NAMES', 'SIM_PARAMETERS', 'NodeParameters', 'as_double',
+           'declare_all', 'descriptor', 'validate']
+
+#: Parameters every rclpy node may have besides ours (declared by rclpy itself).
+_ROS_BUILTIN = ('use_sim_time', 'start_type_description_service')
+_ROS_BUILTIN_PREFIXES = ('qos_overrides.',)
+
+_TYPES = {'double': ParameterType.PARAMETER_DOUBLE, 'bool': ParameterType.PARAMETER_BOOL,
+          'string': ParameterType.PARAMETER_STRING}
+
+
+def _range(low: float, high: float) -> list[FloatingPointRange]:
+    lo = max(low, -1e300)
+    hi = min(high, 1e300)
+    return [FloatingPointRange(from_value=lo, to_value=hi, step=0.0)]
+
+
+def _is_builtin(name: str) -> bool:
+    return name in _ROS_BUILTIN or name.startswith(_ROS_BUILTIN_PREFIXES)
+
+
+class NodeParameters:
+    """The parameters of one node: the vehicle's plus the node's own ``options``.
+
+    ``ignored`` names may appear in the node's parameter file (e.g. the simulation node's
+    options in a shared ``/**`` section) and are dropped instead of being refused.
+    """
+
+    def __init__(self, node_name: str, options: Iterable[SimOption],
+                 ignored: Iterable[str] = ()) -> None:
+        """Collect the declarations of ``node_name``'s parameters."""
+        self.node_name = node_name
+        self.options = tuple(options)
+        self.ignored = frozenset(ignored)
+        self.specs: dict[str, ParamSpec | SimOption] = {
+            **{s.name: s for s in PARAMETER_SPECS}, **{o.name: o for o in self.options}}
+        self.known_names = frozenset(self.specs)
+        self.double_names = frozenset(
+            [s.name for s in PARAMETER_SPECS]
+            + [o.name for o in self.options if o.kind == 'double'])
+
+    def descriptor(self, name: str) -> ParameterDescriptor:
+        """Return the ParameterDescriptor of parameter ``name`` (vehicle or node)."""
+        spec = self.specs[name]
+        if isinstance(spec, ParamSpec):
+            low = spec.low if spec.rule == 'range' else 0.0
+            return ParameterDescriptor(
+                name=name, type=ParameterType.PARAMETER_DOUBLE,
+                description=f'[{spec.unit}] {spec.symbol}: {spec.description}',
+                additional_constraints=f'{spec.rule_text}; vehicle parameter',
+                floating_point_range=_range(low, spec.high))
+        d = ParameterDescriptor(name=name, type=_TYPES[spec.kind],
+                                description=f'[{spec.unit}] {spec.description}',
+                                additional_constraints=spec.rule_text,
+                                read_only=spec.read_only)
+        if spec.kind == 'double' and (spec.low > -1e300 or spec.high < 1e300):
+            d.floating_point_range = _range(spec.low, spec.high)
+        return d
+
+    def default(self, name: str) -> Any:
+        """Return the default value of parameter ``name``."""
+        return self.specs[name].default
+
+    def validate(self, name: str, value: object) -> Any:
+        """Return ``value`` checked and normalised, or raise ParameterError naming it."""
+        return self.specs[name].check(value)
+
+    def declare_all(self, node: Node) -> dict[str, Any]:
+        """Declare every parameter with its descriptor; return the validated start-up values.
+
+        ``node`` must have been created with ``automatically_declare_parameters_from_overrides``.
+        Raises :class:`ParameterError` naming the parameter for an unknown name or a bad value.
+        """
+        declared = node.list_parameters([], 0).names
+        unknown = sorted(n for n in declared if n not in self.known_names
+                         and n not in self.ignored and not _is_builtin(n))
+        if unknown:
+            msg = f'{unknown[0]}: unknown parameter for {self.node_name}'
+            raise ParameterError(msg)
+        values: dict[str, Any] = {}
+        for name in self.specs:
+            value = self.default(name)
+            if node.has_parameter(name):
+                value = node.get_parameter(name).value
+                node.undeclare_parameter(name)
+            value = self.validate(name, value)
+            node.declare_parameter(name, value, self.descriptor(name), ignore_override=True)
+            values[name] = value
+        for name in self.ignored:
+            if node.has_parameter(name):
+                node.undeclare_parameter(name)
+        return values
+
+    def as_double(self, parameters: Iterable[Parameter]) -> list[Parameter]:
+        """Pre-set callback: an integer given for a double parameter becomes that double."""
+        out = []
+        for p in parameters:
+            if p.name in self.double_names and p.type_ == Parameter.Type.INTEGER:
+                p = Parameter(p.name, Parameter.Type.DOUBLE, float(p.value))
+            out.append(p)
+        return out
+
+
+#: sim_node's parameters.
+SIM_PARAMETERS = NodeParameters('sim_node', SIM_OPTIONS)
+KNOWN_NAMES = SIM_PARAMETERS.known_names
+DOUBLE_NAMES = SIM_PARAMETERS.double_names
+descriptor = SIM_PARAMETERS.descriptor
+validate = SIM_PARAMETERS.validate
+declare_all = SIM_PARAMETERS.declare_all
+as_double = SIM_PARAMETERS.as_double

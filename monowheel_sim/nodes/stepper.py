@@ -1,0 +1,180 @@
+"""Deterministic fixed-step simulation of the vehicle with latched commands (no ROS here).
+
+The node owns a :class:`Stepper` and only decides *when* to call :meth:`Stepper.step`; the
+trajectory is a function of the initial state and of the step index at which each command
+took effect, never of wall-clock timing. Sim time is ``t_k = k * dt`` with an integer step
+counter ``k`` (floats are never accumulated), which is exactly the time grid of
+:func:`monowheel_sim.model.simulate`, so the node reproduces the offline reference bit for bit:
+
+* a command received while the simulation is at step ``k`` is held from step ``k`` on;
+* before each step the held command passes :func:`~monowheel_sim.model.limit_couples` at the
+  state of the step's start, as :func:`~monowheel_sim.model.simulate` does;
+* ``cmd_timeout`` is counted in whole steps of sim time since the command was received.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+import math
+
+from ..model import InputError, MonowheelModel, State, limit_couples
+from ..model.integrator import advance
+
+__all__ = ['Command', 'CommandError', 'Stepper']
+
+
+class CommandError(InputError):
+    """A command is non-finite or outside its range; the last valid command stays in force."""
+
+
+@dataclass
+class Command:
+    """One command stream (engine torque or brake): the last valid value and when it came."""
+
+    name: str
+    value: float = 0.0
+    received_step: int | None = None  # None: never received (or cleared by a reset)
+    timed_out: bool = False
+    reported: bool = False  # the node has logged the current timeout
+
+    def at(self, k: int, timeout_steps: int) -> float:
+        """Return the value in force over step ``k`` (0 if timed out or never set)."""
+        if self.received_step is None:
+            return 0.0
+        if timeout_steps and k - self.received_step >= timeout_steps:
+            self.timed_out = True
+            return 0.0
+        return self.value
+
+    def window(self, timeout_steps: int) -> tuple[float, float]:
+        """Return ``(value, end)``: :meth:`at` is ``value`` for steps ``k < end``, 0 from ``end``.
+
+        ``end`` is ``-inf`` if never set and ``inf`` without a timeout, so that one comparison
+        per step replaces :meth:`at` in :meth:`Stepper.run`.
+        """
+        if self.received_step is None:
+            return 0.0, -math.inf
+        if not timeout_steps:
+            return self.value, math.inf
+        return self.value, self.received_step + timeout_steps
+
+
+class Stepper:
+    """The simulation's state, step counter, commands and fault status.
+
+    ``applied`` holds the limited couples (Ce, Cb) used over the last step: the state topics
+    report the state at ``t_k`` with the couples that acted up to it (the left limit).
+    """
+
+    def __init__(self, model: MonowheelModel, dt: float, initial_state: Sequence[float],
+                 cmd_timeout: float = 0.0) -> None:
+        """Start at step 0 in ``initial_state``; ``dt`` [s] is the fixed physics step."""
+        self.model = model
+        self.dt = float(dt)
+        self.k = 0
+        self.state: State = model.check_state(initial_state)
+        self.torque = Command('cmd_torque')
+        self.brake = Command('cmd_brake')
+        self.timeout_steps = 0
+        self.set_timeout(cmd_timeout)
+        self.applied: tuple[float, float] = (0.0, 0.0)
+        self.failure: str | None = None  # set when the state became non-finite: frozen
+        self.rejected = 0
+
+    # ------------------------------------------------------------------ commands
+
+    def set_timeout(self, cmd_timeout: float) -> None:
+        """Commands older than ``cmd_timeout`` s of sim time go to zero (0 disables)."""
+        self.timeout_steps = math.ceil(cmd_timeout / self.dt - 1e-9) if cmd_timeout > 0 else 0
+
+    def command(self, which: str, value: float) -> None:
+        """Hold ``value`` for ``'torque'`` (Ce, N m) or ``'brake'`` (Cb >= 0, N m) from step k.
+
+        Raises :class:`CommandError` (and counts it) for a non-finite value or a negative
+        brake; the previous command is kept.
+        """
+        cmd = self.torque if which == 'torque' else self.brake
+        x = float(value)
+        if not math.isfinite(x):
+            self.rejected += 1
+            msg = f'{cmd.name}: must be finite, got {x!r}; keeping {cmd.value!r}'
+            raise CommandError(msg)
+        if which == 'brake' and x < 0.0:
+            self.rejected += 1
+            msg = f'{cmd.name}: must be >= 0 N m, got {x!r}; keeping {cmd.value!r}'
+            raise CommandError(msg)
+        cmd.value, cmd.received_step, cmd.timed_out, cmd.reported = x, self.k, False, False
+
+    def requested(self) -> tuple[float, float]:
+        """Return the (Ce, Cb) commands in force at the current step, before limits."""
+        return self.torque.at(self.k, self.timeout_steps), self.brake.at(
+            self.k, self.timeout_steps)
+
+    # ------------------------------------------------------------------ time
+
+    @property
+    def time(self) -> float:
+        """Sim time t_k = k * dt [s] (the grid of :func:`~monowheel_sim.model.simulate`)."""
+        return self.k * self.dt
+
+    def step(self) -> bool:
+        """Advance one step; False (and nothing changes) if frozen or the step fails.
+
+        A step that raises or yields a non-finite state freezes the simulation: ``failure``
+        says why, the last finite state is kept, and only :meth:`reset` resumes.
+        """
+        return self.run(1) == 1
+
+    def run(self, n: int) -> int:
+        """Advance up to ``n`` steps exactly as ``n`` calls of :meth:`step`; return how many.
+
+        Fewer than ``n`` only if the simulation is or becomes frozen. The commands cannot change
+        during a run, so each one's value and timeout step are looked up once, not per step
+        (the loop is the node's hot path: it costs about as much as the core's step otherwise).
+        """
+        if self.failure is not None or n <= 0:
+            return 0
+        model, dt = self.model, self.dt
+        params, engine_speed = model.params, model.engine_speed
+        isfinite = math.isfinite
+        ce_held, ce_end = self.torque.window(self.timeout_steps)
+        cb_held, cb_end = self.brake.window(self.timeout_steps)
+        k0 = k = self.k
+        k_stop = k0 + n
+        x, applied = self.state, self.applied
+        try:
+            while k < k_stop:
+                ce, cb = limit_couples(params, ce_held if k < ce_end else 0.0,
+                                       cb_held if k < cb_end else 0.0, engine_speed(x))
+                # Commands were validated on arrival, the state is checked below: no re-check.
+                new = advance(model, x, ce, cb, dt)
+                if not (isfinite(new[0]) and isfinite(new[1]) and isfinite(new[2])
+                        and isfinite(new[3])):
+                    self.failure = (f'step {k} (t = {k * dt:.6f} s): non-finite state '
+                                    f'{new!r}')
+                    break
+                x, applied = new, (ce, cb)
+                k += 1
+        except (ArithmeticError, ValueError) as exc:
+            self.failure = f'step {k} (t = {k * dt:.6f} s): {exc}'
+        # The last step whose couples were looked up (as at() would have been called for it).
+        last = k if self.failure is not None else k - 1
+        if last >= ce_end > -math.inf:
+            self.torque.timed_out = True
+        if last >= cb_end > -math.inf:
+            self.brake.timed_out = True
+        self.k, self.state, self.applied = k, x, applied
+        return k - k0
+
+    def reset(self, initial_state: Sequence[float]) -> None:
+        """Back to ``initial_state`` with commands cleared and any fault cleared; k continues."""
+        self.state = self.model.check_state(initial_state)
+        self.applied = (0.0, 0.0)
+        self.failure = None
+        for cmd in (self.torque, self.brake):
+            cmd.value, cmd.received_step, cmd.timed_out, cmd.reported = 0.0, None, False, False
+
+    def set_model(self, model: MonowheelModel) -> None:
+        """Use ``model`` (new vehicle parameters) from the next step on; the state is kept."""
+        self.model = model

@@ -1,0 +1,1 @@
+"""Command-line tools built on the model core (no ROS import unless a tool says so)."""

@@ -1,0 +1,541 @@
+r"""The closed-loop demo: sim_node + controller_node drive a scripted set-point profile.
+
+``demo`` (or ``bash scripts/demo``) starts ``sim_node`` and ``controller_node`` as child
+processes, drives the speed set-point profile on ``cmd_vel``, records every topic of the loop
+into a rosbag2 bag (MCAP) with the ``rosbags`` library, then reads the bag back and writes a
+figure (``demo.png``) and a summary table (printed, and ``summary.txt``) into a fresh run
+directory, whose path it prints. Headless; the sim runs faster than real time.
+
+The default profile pulls away, cruises at 8 and 15 m/s, runs towards top speed and then
+asks for a hard stop (set-point 0) that, without the controller's supervisor, would loop the
+rider (``--no-supervisor`` shows it).
+
+Every ROS process runs with ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` (set if unset) and
+the ``ROS_DOMAIN_ID`` of the environment (one derived from the process id if unset).
+"""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Sequence
+from dataclasses import dataclass
+import datetime
+import json
+import math
+import os
+from pathlib import Path
+import signal
+import subprocess
+import sys
+import time
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from ..config import load_vehicle
+from ..controller_options import (
+    CONTROLLER_OPTION_NAMES,
+    check_controller_options,
+    render_controller_file,
+)
+from ..model import MonowheelParams, ParameterError, limit_couples, top_speed
+from ..sim_options import SIM_OPTION_NAMES
+
+__all__ = ['DEFAULT_PROFILE', 'TOPICS', 'DemoData', 'main', 'parse_profile', 'read_bag']
+
+ROOT = Path(__file__).resolve().parents[2]
+#: Pull away, cruise at 8 and 15 m/s, flat out, then a hard stop from near top speed.
+DEFAULT_PROFILE = '0:0, 1:8, 10:15, 19:30, 34:0'
+DEFAULT_DURATION = 52.0
+#: Recorded topics and their types (markers, RViz only, are left out; /clock is the time base).
+TOPICS: dict[str, str] = {
+    '/cmd_vel': 'geometry_msgs/msg/Twist',
+    '/cmd_torque': 'std_msgs/msg/Float64',
+    '/cmd_brake': 'std_msgs/msg/Float64',
+    '/joint_states': 'sensor_msgs/msg/JointState',
+    '/odom': 'nav_msgs/msg/Odometry',
+    '/wheel_pose': 'geometry_msgs/msg/PoseStamped',
+    '/contact_wrench': 'geometry_msgs/msg/WrenchStamped',
+    '/diagnostics': 'diagnostic_msgs/msg/DiagnosticArray',
+    '/clock': 'rosgraph_msgs/msg/Clock',
+}
+SETPOINT_RATE_HZ = 20.0
+START_TIMEOUT_S = 60.0
+
+Profile = list[tuple[float, float]]
+
+
+def parse_profile(text: str) -> Profile:
+    """Parse ``"T:V, ..."`` (from time T [s] on, set-point V [m/s]) into sorted pairs."""
+    profile: Profile = []
+    for item in (s.strip() for s in text.split(',')):
+        if not item:
+            continue
+        parts = item.split(':')
+        if len(parts) != 2:
+            msg = f'profile item {item!r}: expected TIME:SPEED'
+            raise ValueError(msg)
+        try:
+            t, v = float(parts[0]), float(parts[1])
+        except ValueError:
+            msg = f'profile item {item!r}: TIME and SPEED must be numbers'
+            raise ValueError(msg) from None
+        if not (math.isfinite(t) and math.isfinite(v) and t >= 0.0):
+            msg = f'profile item {item!r}: TIME must be finite and >= 0, SPEED finite'
+            raise ValueError(msg)
+        profile.append((t, v))
+    if not profile:
+        msg = 'profile: at least one TIME:SPEED item is needed'
+        raise ValueError(msg)
+    return sorted(profile)
+
+
+def setpoint_at(profile: Profile, t: float) -> float:
+    """Set-point [m/s] of a piecewise-constant profile at time ``t`` [s] (0 before it)."""
+    value = 0.0
+    for start, v in profile:
+        if t >= start:
+            value = v
+    return value
+
+
+# ---------------------------------------------------------------------------- processes
+
+
+def ros_environment() -> dict[str, str]:
+    """Return the children's environment: localhost discovery, the (or a private) domain id."""
+    env = dict(os.environ)
+    env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    env.setdefault('ROS_DOMAIN_ID', str(os.getpid() % 101 + 1))
+    env['PYTHONUNBUFFERED'] = '1'
+    env['PYTHONPATH'] = os.pathsep.join(filter(None, [str(ROOT), env.get('PYTHONPATH')]))
+    return env
+
+
+class Child:
+    """A node in a child process, its output in ``<run>/logs/<name>.log``."""
+
+    def __init__(self, name: str, cmd: list[str], env: dict[str, str], log_dir: Path) -> None:
+        self.name = name
+        self.log_path = log_dir / f'{name}.log'
+        self._log = self.log_path.open('wb')
+        self.proc = subprocess.Popen(cmd, env=env, stdout=self._log, stderr=subprocess.STDOUT)
+
+    def alive(self) -> bool:
+        """Return True while the process runs."""
+        return self.proc.poll() is None
+
+    def stop(self, timeout: float = 20.0) -> int:
+        """SIGINT, then SIGKILL after ``timeout`` s; returns the exit status."""
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGINT)
+        try:
+            return self.proc.wait(timeout)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            return self.proc.wait(timeout)
+        finally:
+            self._log.close()
+
+
+# ---------------------------------------------------------------------------- the run
+
+
+@dataclass
+class RunConfig:
+    """What one demo run does (see ``demo --help``)."""
+
+    vehicle_file: Path
+    profile: Profile
+    duration: float
+    real_time_factor: float
+    supervisor: bool
+    run_dir: Path
+    wall_timeout: float
+
+
+def _run_ros(cfg: RunConfig, params: MonowheelParams, env: dict[str, str]) -> dict[str, Any]:
+    """Start the nodes, drive the profile, record the bag; return run facts."""
+    # rclpy reads the discovery settings from the environment at init.
+    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = env['ROS_AUTOMATIC_DISCOVERY_RANGE']
+    os.environ['ROS_DOMAIN_ID'] = env['ROS_DOMAIN_ID']
+    from geometry_msgs.msg import Twist
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from rclpy.signals import SignalHandlerOptions
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    from rosbags.typesys import Stores, get_typestore
+    from rosgraph_msgs.msg import Clock
+    from std_srvs.srv import SetBool, Trigger
+
+    log_dir = cfg.run_dir / 'logs'
+    log_dir.mkdir()
+    controller_file = cfg.run_dir / 'controller.yaml'
+    options = check_controller_options({'supervisor_enabled': cfg.supervisor})
+    controller_file.write_text(render_controller_file(params, options), encoding='utf-8')
+    py = sys.executable
+    sim = Child('sim_node', [py, '-m', 'monowheel_sim.nodes.sim_node', '--ros-args',
+                             '--params-file', str(cfg.vehicle_file),
+                             '-p', f'real_time_factor:={cfg.real_time_factor!r}',
+                             '-p', 'publish_markers:=false'], env, log_dir)
+    ctl = Child('controller_node', [py, '-m', 'monowheel_sim.nodes.controller_node',
+                                    '--ros-args', '--params-file', str(controller_file)],
+                env, log_dir)
+    children = [sim, ctl]
+    typestore = get_typestore(Stores.ROS2_KILTED)
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=int(env['ROS_DOMAIN_ID']),
+               signal_handler_options=SignalHandlerOptions.NO)
+    node = rclpy.create_node('demo', context=context)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    bag_path = cfg.run_dir / 'bag'
+    writer = Writer(bag_path, version=9, storage_plugin=StoragePlugin.MCAP)
+    facts: dict[str, Any] = {}
+    state: dict[str, Any] = {'sim_time': None, 't0': None, 'next_setpoint': 0.0,
+                             'messages': 0}
+    try:
+        writer.open()
+        connections = {topic: writer.add_connection(topic, msgtype, typestore=typestore)
+                       for topic, msgtype in TOPICS.items()}
+
+        def spin(condition: Any, what: str, timeout: float) -> None:
+            end = time.monotonic() + timeout
+            while not condition():
+                for child in children:
+                    if not child.alive():
+                        msg = (f'{child.name} exited with status {child.proc.returncode} '
+                               f'while {what}; see {child.log_path}')
+                        raise RuntimeError(msg)
+                if time.monotonic() > end:
+                    msg = f'timed out after {timeout:g} s {what}'
+                    raise TimeoutError(msg)
+                executor.spin_once(timeout_sec=0.02)
+
+        pub = node.create_publisher(Twist, 'cmd_vel', 10)
+
+        def record(data: bytes, topic: str) -> None:
+            now = state['sim_time']
+            if state['t0'] is None or now is None:
+                return
+            writer.write(connections[topic], now, data)
+            state['messages'] += 1
+
+        def on_clock(msg: Clock) -> None:
+            now = msg.clock.sec * 1_000_000_000 + msg.clock.nanosec
+            state['sim_time'] = now
+            t0 = state['t0']
+            if t0 is None:
+                return
+            t = (now - t0) * 1e-9
+            if t >= state['next_setpoint']:
+                state['next_setpoint'] = t + 1.0 / SETPOINT_RATE_HZ
+                twist = Twist()
+                twist.linear.x = setpoint_at(cfg.profile, t)
+                pub.publish(twist)
+
+        clock_qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
+        node.create_subscription(Clock, '/clock', on_clock, clock_qos)
+        for topic, msgtype in TOPICS.items():
+            module, _, name = msgtype.rpartition('/')
+            cls = getattr(__import__(module.replace('/', '.'), fromlist=[name]), name)
+            qos = clock_qos if topic == '/clock' else QoSProfile(depth=1000)
+            node.create_subscription(cls, topic, lambda d, t=topic: record(d, t), qos,
+                                     raw=True)
+
+        pause = node.create_client(SetBool, 'sim_node/pause')
+        reset = node.create_client(Trigger, 'sim_node/reset')
+
+        def call(client: Any, request: Any) -> Any:
+            spin(client.service_is_ready, f'waiting for {client.srv_name}', START_TIMEOUT_S)
+            future = client.call_async(request)
+            spin(future.done, f'calling {client.srv_name}', START_TIMEOUT_S)
+            return future.result()
+
+        # Hold the sim until the controller is connected, then start from the initial state.
+        spin(lambda: state['sim_time'] is not None, 'waiting for /clock', START_TIMEOUT_S)
+        call(pause, SetBool.Request(data=True))
+        spin(lambda: (pub.get_subscription_count() > 0
+                      and node.count_publishers('cmd_torque') > 0
+                      and node.count_subscribers('joint_states') >= 2),
+             'waiting for controller_node', START_TIMEOUT_S)
+        call(reset, Trigger.Request())
+        state['t0'] = state['sim_time']
+        wall_start = time.monotonic()
+        call(pause, SetBool.Request(data=False))
+        end_ns = state['t0'] + round(cfg.duration * 1e9)
+        spin(lambda: state['sim_time'] >= end_ns, f'running {cfg.duration:g} s of sim time',
+             cfg.wall_timeout)
+        facts['wall_time_s'] = time.monotonic() - wall_start
+        facts['t0_ns'] = state['t0']
+        facts['messages'] = state['messages']
+    finally:
+        statuses = {child.name: child.stop() for child in reversed(children)}
+        facts['exit_status'] = statuses
+        writer.close()
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+    return facts
+
+
+# ---------------------------------------------------------------------------- the bag
+
+
+@dataclass(frozen=True)
+class DemoData:
+    """The run, read back from the bag: arrays over time [s] since the profile started.
+
+    ``state`` rows are (theta1, theta2, theta1', theta2') [rad, rad/s] from joint_states;
+    commands are zero-order held onto the state times; ``slip_margin`` = |Fx| / (mu Fy) from
+    contact_wrench; ``diagnostics`` holds the last key/values of each status name.
+    """
+
+    t: npt.NDArray[np.float64]
+    state: npt.NDArray[np.float64]
+    speed: npt.NDArray[np.float64]
+    x: npt.NDArray[np.float64]
+    setpoint: npt.NDArray[np.float64]
+    engine_torque: npt.NDArray[np.float64]
+    brake_torque: npt.NDArray[np.float64]
+    slip_t: npt.NDArray[np.float64]
+    slip_margin: npt.NDArray[np.float64]
+    counts: dict[str, int]
+    diagnostics: dict[str, dict[str, str]]
+
+
+def _held(times: list[float], values: list[float], at: npt.NDArray[np.float64]
+          ) -> npt.NDArray[np.float64]:
+    if not times:
+        return np.zeros_like(at)
+    idx = np.searchsorted(np.array(times), at, side='right') - 1
+    out = np.array(values)[np.clip(idx, 0, None)]
+    out[idx < 0] = 0.0
+    return out
+
+
+def read_bag(path: Path, params: MonowheelParams, t0_ns: int = 0) -> DemoData:
+    """Read a demo bag back (decoded with the rosbags typestore) into :class:`DemoData`."""
+    from rosbags.rosbag2 import Reader
+    from rosbags.typesys import Stores, get_typestore
+
+    typestore = get_typestore(Stores.ROS2_KILTED)
+    series: dict[str, list[Any]] = {topic: [] for topic in TOPICS}
+    diagnostics: dict[str, dict[str, str]] = {}
+    with Reader(path) as reader:
+        for conn, stamp, raw in reader.messages():
+            msg = typestore.deserialize_cdr(raw, conn.msgtype)
+            t = (stamp - t0_ns) * 1e-9
+            if conn.topic == '/diagnostics':
+                for status in msg.status:
+                    diagnostics[status.name] = {kv.key: kv.value for kv in status.values}
+            series[conn.topic].append((t, msg))
+    joints = series['/joint_states']
+    if not joints:
+        msg_text = f'{path}: no joint_states in the bag'
+        raise ValueError(msg_text)
+    t = np.array([s for s, _ in joints])
+    rows = []
+    for _, m in joints:
+        i, j = m.name.index('frame_joint'), m.name.index('wheel_joint')
+        rows.append((m.position[i], m.position[j], m.velocity[i], m.velocity[j]))
+    state = np.array(rows)
+
+    def times_values(topic: str, get: Any) -> tuple[list[float], list[float]]:
+        return [s for s, _ in series[topic]], [get(m) for _, m in series[topic]]
+
+    setpoint = _held(*times_values('/cmd_vel', lambda m: m.linear.x), t)
+    ce = _held(*times_values('/cmd_torque', lambda m: m.data), t)
+    cb = _held(*times_values('/cmd_brake', lambda m: m.data), t)
+    # The couples the sim applied: the commands through the actuator limits at each state.
+    ne = params.engine_ratio
+    applied = [limit_couples(params, float(a), float(b), ne * (row[3] - row[2]))
+               for a, b, row in zip(ce, cb, state, strict=True)]
+    wrench = series['/contact_wrench']
+    mu = params.friction_coefficient
+    slip_t = np.array([s for s, _ in wrench])
+    slip = np.array([abs(m.wrench.force.x) / (mu * m.wrench.force.z) if m.wrench.force.z > 0
+                     else math.inf for _, m in wrench])
+    return DemoData(t, state, params.wheel_radius * state[:, 3],
+                    params.wheel_radius * state[:, 1], setpoint,
+                    np.array([a for a, _ in applied]), np.array([b for _, b in applied]),
+                    slip_t, slip, {topic: len(v) for topic, v in series.items()}, diagnostics)
+
+
+# ---------------------------------------------------------------------------- results
+
+
+def summary_rows(data: DemoData, params: MonowheelParams, max_frame_angle: float
+                 ) -> list[tuple[str, str]]:
+    """Return the summary table: (quantity, value with unit) rows."""
+    ne = params.engine_ratio
+    rel = data.state[:, 3] - data.state[:, 2]
+    engine_power = ne * data.engine_torque * rel
+    brake_power = data.brake_torque * np.abs(rel)
+    dt = np.diff(data.t, prepend=data.t[0])
+    psi = np.abs(np.remainder(data.state[:, 0] + params.body_cog_angle - 0.5 * math.pi
+                              + math.pi, 2 * math.pi) - math.pi)
+    ctl = next((v for k, v in data.diagnostics.items() if k.endswith(': control')), {})
+    peak = float(np.max(psi))
+    return [
+        ('sim time', f'{data.t[-1]:.1f} s'),
+        ('top speed', f'{np.max(data.speed):.2f} m/s (vehicle limit '
+                      f'{top_speed(params):.2f} m/s)'),
+        ('distance', f'{data.x[-1] - data.x[0]:.1f} m'),
+        ('final speed', f'{data.speed[-1]:.2f} m/s'),
+        ('peak frame angle', f'{math.degrees(peak):.1f} deg (limit '
+                             f'{math.degrees(max_frame_angle):.0f} deg)'
+                             + (' OVERTURNED' if peak > 0.5 * math.pi else '')),
+        ('peak slip margin', f'{np.max(data.slip_margin):.3f} (|Fx|/(mu Fy), slips at 1)'),
+        ('energy used (engine)', f'{np.sum(np.clip(engine_power, 0, None) * dt) / 1e3:.1f} kJ'),
+        ('energy braked (brake)', f'{np.sum(brake_power * dt) / 1e3:.1f} kJ'),
+        ('supervisor interventions', f'{ctl.get("supervisor_interventions_total", "n/a")} of '
+                                     f'{ctl.get("updates_total", "n/a")} updates'),
+        ('actuator saturations', f'{ctl.get("saturations_total", "n/a")} updates'),
+    ]
+
+
+def format_table(rows: Sequence[tuple[str, str]]) -> str:
+    """Two-column plain-text table."""
+    width = max(len(k) for k, _ in rows)
+    return '\n'.join(f'{k:<{width}}  {v}' for k, v in rows)
+
+
+def plot(data: DemoData, params: MonowheelParams, max_frame_angle: float, path: Path,
+         title: str) -> None:
+    """Write the four-panel figure: speed, frame angle, couples, slip margin."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(4, 1, figsize=(9, 10), sharex=True, constrained_layout=True)
+    ax = axes[0]
+    ax.plot(data.t, data.setpoint, color='0.5', ls='--', label='set-point (cmd_vel)')
+    ax.plot(data.t, data.speed, color='C0', label='speed')
+    ax.set_ylabel('speed [m/s]')
+    ax.legend(loc='upper left')
+    ax.set_title(title)
+    ax = axes[1]
+    limit = math.degrees(max_frame_angle)
+    ax.plot(data.t, np.degrees(data.state[:, 0]), color='C1', label='frame angle theta1')
+    for sign in (1, -1):
+        ax.axhline(sign * limit, color='C3', ls=':', label='max_frame_angle' if sign > 0
+                   else None)
+    ax.set_ylabel('frame angle [deg]\n(< 0: tilted forward)')
+    ax.legend(loc='upper left')
+    ax = axes[2]
+    ax.plot(data.t, data.engine_torque, color='C2', label='engine Ce')
+    ax.set_ylabel('engine couple [N m]')
+    ax2 = ax.twinx()
+    ax2.plot(data.t, data.brake_torque, color='C4', label='brake Cb')
+    ax2.set_ylabel('brake couple [N m]')
+    lines = ax.get_lines() + ax2.get_lines()
+    ax.legend(lines, [str(ln.get_label()) for ln in lines], loc='upper left')
+    ax = axes[3]
+    ax.plot(data.slip_t, data.slip_margin, color='C5', label='|Fx| / (mu Fy)')
+    ax.axhline(1.0, color='C3', ls=':', label='tyre slips')
+    ax.set_ylabel('slip margin [1]')
+    ax.set_xlabel('time [s]')
+    ax.legend(loc='upper left')
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+def _fresh_dir(base: Path) -> Path:
+    stamp = datetime.datetime.now(datetime.UTC).strftime('%Y%m%dT%H%M%SZ')
+    path = base / stamp
+    n = 1
+    while True:
+        try:
+            path.mkdir(parents=True)
+            return path
+        except FileExistsError:
+            n += 1
+            path = base / f'{stamp}-{n}'
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the demo; returns 0, 1 (the run failed) or 2 (bad arguments or vehicle file)."""
+    parser = argparse.ArgumentParser(
+        description=__doc__.split('\n\n')[0].strip(),
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    parser.add_argument('--params', type=Path, default=ROOT / 'config' / 'monowheel.yaml',
+                        help='vehicle parameter file (ROS 2 YAML, sim_node or /** section)')
+    parser.add_argument('--profile', default=DEFAULT_PROFILE,
+                        help='set-point profile "TIME:SPEED, ...": from TIME [s] on, '
+                             'cmd_vel linear.x = SPEED [m/s]')
+    parser.add_argument('--duration', type=float, default=DEFAULT_DURATION,
+                        help='sim time to run [s]')
+    parser.add_argument('--real-time-factor', type=float, default=3.0,
+                        help='sim seconds per wall second (> 0)')
+    parser.add_argument('--no-supervisor', action='store_true',
+                        help='switch the rider-safety supervisor off (the hard stop then '
+                             'loops the rider)')
+    parser.add_argument('--out', type=Path, default=None,
+                        help='run directory (new, or without a previous run\'s bag; default: '
+                             'a fresh runs/<UTC time>/)')
+    parser.add_argument('--wall-timeout', type=float, default=300.0,
+                        help='give up after this much wall time for the run [s]')
+    args = parser.parse_args(argv)
+    try:
+        profile = parse_profile(args.profile)
+        params = load_vehicle(args.params,
+                              other_keys=CONTROLLER_OPTION_NAMES + SIM_OPTION_NAMES)
+    except (ValueError, ParameterError) as exc:
+        print(f'demo: {exc}', file=sys.stderr)
+        return 2
+    if not (math.isfinite(args.duration) and args.duration > 0.0):
+        print(f'demo: --duration must be > 0 s, got {args.duration!r}', file=sys.stderr)
+        return 2
+    if not (math.isfinite(args.real_time_factor) and 0.0 < args.real_time_factor <= 1000.0):
+        print(f'demo: --real-time-factor must be in (0, 1000], got {args.real_time_factor!r}',
+              file=sys.stderr)
+        return 2
+    if args.out is None:
+        run_dir = _fresh_dir(Path('runs'))
+    else:
+        run_dir = args.out
+        if any((run_dir / name).exists() for name in ('bag', 'logs', 'demo.png')):
+            print(f'demo: {run_dir} holds a previous run; give a new run directory',
+                  file=sys.stderr)
+            return 2
+        run_dir.mkdir(parents=True, exist_ok=True)
+    print(f'run directory: {run_dir}', flush=True)
+    cfg = RunConfig(args.params, profile, args.duration, args.real_time_factor,
+                    not args.no_supervisor, run_dir, args.wall_timeout)
+    env = ros_environment()
+    print(f'running {cfg.duration:g} s of sim time at {cfg.real_time_factor:g}x real time '
+          f'(ROS_DOMAIN_ID={env["ROS_DOMAIN_ID"]}, supervisor '
+          f'{"on" if cfg.supervisor else "OFF"}) ...', flush=True)
+    start = time.monotonic()
+    try:
+        facts = _run_ros(cfg, params, env)
+    except (RuntimeError, TimeoutError) as exc:
+        print(f'demo: {exc}', file=sys.stderr)
+        return 1
+    data = read_bag(run_dir / 'bag', params, facts['t0_ns'])
+    options = check_controller_options({'supervisor_enabled': cfg.supervisor})
+    rows = summary_rows(data, params, options.max_frame_angle)
+    rows.append(('wall time (loop)', f'{facts["wall_time_s"]:.1f} s, '
+                                     f'{data.t[-1] / facts["wall_time_s"]:.2f}x real time'))
+    rows.append(('bag', f'{run_dir / "bag"} ({facts["messages"]} messages, MCAP)'))
+    figure = run_dir / 'demo.png'
+    plot(data, params, options.max_frame_angle, figure,
+         f'closed loop, supervisor {"on" if cfg.supervisor else "OFF"}: {args.profile}')
+    rows.append(('figure', str(figure)))
+    table = format_table(rows)
+    (run_dir / 'summary.txt').write_text(table + '\n', encoding='utf-8')
+    (run_dir / 'run.json').write_text(json.dumps(
+        {'profile': args.profile, 'duration': cfg.duration, 'params': str(args.params),
+         'real_time_factor': cfg.real_time_factor, 'supervisor': cfg.supervisor,
+         'domain_id': env['ROS_DOMAIN_ID'], **facts, 'total_wall_s': time.monotonic() - start},
+        indent=2) + '\n', encoding='utf-8')
+    print(table)
+    print(f'run directory: {run_dir}')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,111 @@
+"""Regenerate the files derived from the parameter declarations.
+
+``python -m monowheel_sim.tools.generate`` rewrites ``config/monowheel.yaml``, the parameter
+table in ``docs/model.md`` from :data:`monowheel_sim.model.params.PARAMETER_SPECS`, the node
+parameter table in ``docs/ros_interfaces.md`` from :data:`monowheel_sim.sim_options.SIM_OPTIONS`,
+and ``config/controller.yaml`` and the table in ``docs/control.md`` from
+:data:`monowheel_sim.controller_options.CONTROLLER_OPTIONS`; with ``--check`` it only reports
+whether they are up to date (the test suite runs that).
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+import sys
+
+from ..config import render_parameter_file
+from ..controller_options import CONTROLLER_OPTIONS, render_controller_file
+from ..model.params import PARAMETER_SPECS
+from ..sim_options import SIM_OPTIONS, SimOption
+
+ROOT = Path(__file__).resolve().parents[2]
+CONFIG = ROOT / 'config' / 'monowheel.yaml'
+MODEL_DOC = ROOT / 'docs' / 'model.md'
+BEGIN = '<!-- BEGIN PARAMETER TABLE (generated: python -m monowheel_sim.tools.generate) -->'
+END = '<!-- END PARAMETER TABLE -->'
+INTERFACES_DOC = ROOT / 'docs' / 'ros_interfaces.md'
+NODE_BEGIN = ('<!-- BEGIN NODE PARAMETER TABLE (generated: python -m monowheel_sim.tools.generate)'
+              ' -->')
+NODE_END = '<!-- END NODE PARAMETER TABLE -->'
+CONTROLLER_CONFIG = ROOT / 'config' / 'controller.yaml'
+CONTROL_DOC = ROOT / 'docs' / 'control.md'
+CONTROL_BEGIN = ('<!-- BEGIN CONTROLLER PARAMETER TABLE (generated: python -m '
+                 'monowheel_sim.tools.generate) -->')
+CONTROL_END = '<!-- END CONTROLLER PARAMETER TABLE -->'
+
+
+def parameter_table() -> str:
+    """Markdown table of every vehicle parameter: name, symbol, unit, default, rule, basis."""
+    rows = ['| parameter | paper symbol | unit | default | valid | basis | meaning |',
+            '| --- | --- | --- | --- | --- | --- | --- |']
+    for s in PARAMETER_SPECS:
+        rows.append(f'| `{s.name}` | {s.symbol} | {s.unit} | {s.default:g} | {s.rule_text} '
+                    f'| {s.basis} | {s.description} |')
+    return '\n'.join(rows)
+
+
+def node_parameter_table(options: tuple[SimOption, ...] = SIM_OPTIONS) -> str:
+    """Markdown table of a node's own parameters: name, type, default, unit, rule, meaning."""
+    rows = ['| parameter | type | default | unit | valid | run time | meaning |',
+            '| --- | --- | --- | --- | --- | --- | --- |']
+    for o in options:
+        default = (str(o.default).lower() if isinstance(o.default, bool)
+                   else f'`{o.default}`' if isinstance(o.default, str) else f'{o.default:g}')
+        when = 'read-only' if o.read_only else 'changeable'
+        rows.append(f'| `{o.name}` | {o.kind} | {default} | {o.unit} | {o.rule_text} | {when} '
+                    f'| {o.description} |')
+    return '\n'.join(rows)
+
+
+def _render_between(path: Path, text: str, begin: str, end: str, table: str) -> str:
+    head, sep, rest = text.partition(begin)
+    _, sep2, tail = rest.partition(end)
+    if not sep or not sep2:
+        msg = f'{path}: markers for the parameter table not found'
+        raise SystemExit(msg)
+    return f'{head}{begin}\n{table}\n{end}{tail}'
+
+
+def render_model_doc(text: str) -> str:
+    """Return ``text`` with the generated table between the BEGIN and END markers."""
+    return _render_between(MODEL_DOC, text, BEGIN, END, parameter_table())
+
+
+def render_interfaces_doc(text: str) -> str:
+    """Return ``text`` with the node parameter table between its markers."""
+    return _render_between(INTERFACES_DOC, text, NODE_BEGIN, NODE_END, node_parameter_table())
+
+
+def render_control_doc(text: str) -> str:
+    """Return ``text`` with the controller parameter table between its markers."""
+    return _render_between(CONTROL_DOC, text, CONTROL_BEGIN, CONTROL_END,
+                           node_parameter_table(CONTROLLER_OPTIONS))
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Rewrite (or with --check, verify) the generated files; returns the exit status."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument('--check', action='store_true',
+                        help='only check that the files are up to date (exit 1 if not)')
+    args = parser.parse_args(argv)
+    wanted = {CONFIG: render_parameter_file(), MODEL_DOC: render_model_doc(
+        MODEL_DOC.read_text(encoding='utf-8')), INTERFACES_DOC: render_interfaces_doc(
+        INTERFACES_DOC.read_text(encoding='utf-8')),
+        CONTROLLER_CONFIG: render_controller_file(),
+        CONTROL_DOC: render_control_doc(CONTROL_DOC.read_text(encoding='utf-8'))}
+    stale = [path for path, text in wanted.items()
+             if not path.exists() or path.read_text(encoding='utf-8') != text]
+    if args.check:
+        for path in stale:
+            print(f'{path} is out of date: run python -m monowheel_sim.tools.generate',
+                  file=sys.stderr)
+        return 1 if stale else 0
+    for path in stale:
+        path.write_text(wanted[path], encoding='utf-8')
+        print(f'wrote {path}')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

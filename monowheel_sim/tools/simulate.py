@@ -1,0 +1,179 @@
+r"""Offline simulation: a vehicle file and a couple profile in, a CSV trajectory out (no ROS).
+
+Example::
+
+    simulate --params config/monowheel.yaml --duration 35 --out run.csv \\
+        --segments "0:2:0, 10:0.7:0, 18:0:0, 20:0:120"
+
+The profile is piecewise constant: each segment ``START:CE:CB`` sets, from time START [s] on,
+the engine couple CE [N m] and the brake couple CB [N m]; the actuator limits always apply.
+"""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Sequence
+import csv
+import math
+from pathlib import Path
+import sys
+from typing import TextIO
+
+from ..config import load_vehicle
+from ..model import (
+    VARIANTS,
+    InputError,
+    MonowheelModel,
+    MonowheelParams,
+    ParameterError,
+    SimulationResult,
+    simulate,
+)
+
+__all__ = ['COLUMNS', 'Segment', 'main', 'parse_segments', 'write_csv']
+
+#: Pull away with a moderate couple, cruise, coast, brake to a stop. (Full engine torque,
+#: 10 N m, is 700 N m at the wheel, above the frame's 383 N m pendulum moment: the rider would
+#: loop. Keeping the frame upright under any command is the controller's job.)
+DEFAULT_SEGMENTS = '0:2:0, 10:0.7:0, 18:0:0, 20:0:120'
+
+Segment = tuple[float, float, float]
+
+COLUMNS = ('time', 'theta1', 'theta2', 'theta1_dot', 'theta2_dot', 'x', 'speed',
+           'engine_torque', 'brake_torque', 'fx', 'fy', 'rolling_couple', 'slip_margin',
+           'energy', 'work')
+
+
+def parse_segments(text: str) -> list[Segment]:
+    """Parse ``"START:CE:CB, ..."`` into sorted (start, Ce, Cb) tuples; ValueError if bad."""
+    segments: list[Segment] = []
+    for item in (s.strip() for s in text.split(',')):
+        if not item:
+            continue
+        parts = item.split(':')
+        if len(parts) != 3:
+            msg = f'segment {item!r}: expected START:CE:CB'
+            raise ValueError(msg)
+        try:
+            start, ce, cb = (float(v) for v in parts)
+        except ValueError:
+            msg = f'segment {item!r}: START, CE and CB must be numbers'
+            raise ValueError(msg) from None
+        if not all(math.isfinite(v) for v in (start, ce, cb)) or start < 0.0 or cb < 0.0:
+            msg = f'segment {item!r}: need finite values, START >= 0 and CB >= 0'
+            raise ValueError(msg)
+        segments.append((start, ce, cb))
+    if not segments:
+        msg = 'segments: at least one START:CE:CB is needed'
+        raise ValueError(msg)
+    segments.sort()
+    return segments
+
+
+def _profile(segments: Sequence[Segment], index: int):
+    def value(t: float) -> float:
+        current = 0.0
+        for seg in segments:
+            if seg[0] <= t + 1e-12:
+                current = seg[index]
+        return current
+    return value
+
+
+def write_csv(out: TextIO, model: MonowheelModel, result: SimulationResult,
+              every: int = 1) -> dict[str, float]:
+    """Write the trajectory (every ``every``-th sample) as CSV; return a summary dict."""
+    p = model.params
+    writer = csv.writer(out, lineterminator='\n')
+    writer.writerow(COLUMNS)
+    work = 0.0
+    previous_power = None
+    peak_frame = peak_slip = top_speed = 0.0
+    dt = float(result.time[1] - result.time[0]) if len(result.time) > 1 else 0.0
+    for k in range(len(result.time)):
+        x = tuple(float(v) for v in result.state[k])
+        ce, cb = float(result.engine_torque[k]), float(result.brake_torque[k])
+        e = model.evaluate(x, ce, cb)
+        # Engine work by the trapezoid rule over the held couples (what the engine delivered).
+        if previous_power is not None:
+            work += 0.5 * dt * (previous_power + e.engine_power)
+        previous_power = e.engine_power
+        slip = abs(e.fx) / (p.friction_coefficient * e.fy) if e.fy > 0.0 else math.inf
+        speed = p.wheel_radius * x[3]
+        peak_frame = max(peak_frame, abs(x[0]))
+        peak_slip = max(peak_slip, slip)
+        top_speed = max(top_speed, speed)
+        if k % every == 0 or k == len(result.time) - 1:
+            writer.writerow([f'{result.time[k]:.6f}', *(repr(v) for v in x),
+                             repr(p.wheel_radius * x[1]), repr(speed), repr(ce),
+                             repr(cb), repr(e.fx), repr(e.fy), repr(e.rolling_couple),
+                             repr(slip), repr(model.energy(x)), repr(work)])
+    return {'top_speed': top_speed, 'distance': p.wheel_radius * float(result.state[-1, 1]),
+            'final_speed': p.wheel_radius * float(result.state[-1, 3]),
+            'peak_frame_angle': peak_frame, 'peak_slip_margin': peak_slip, 'engine_work': work}
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """Build the command-line interface."""
+    parser = argparse.ArgumentParser(
+        prog='simulate', description=__doc__.split('\n\n')[0],
+        epilog=__doc__.split('\n\n', 1)[1], formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument('--params', type=Path, default=None,
+                        help='ROS 2 parameter file of the vehicle (default: built-in vehicle)')
+    parser.add_argument('--node-name', default='sim_node',
+                        help='node section to read in the parameter file (default: %(default)s)')
+    parser.add_argument('--variant', choices=VARIANTS, default='full',
+                        help='model variant (default: %(default)s)')
+    parser.add_argument('--duration', type=float, default=35.0,
+                        help='simulated time in s (default: %(default)s)')
+    parser.add_argument('--dt', type=float, default=1e-3,
+                        help='fixed RK4 step in s (default: %(default)s)')
+    parser.add_argument('--segments', default=DEFAULT_SEGMENTS,
+                        help='couple profile START:CE:CB,... in s, N m, N m '
+                             '(default: "%(default)s")')
+    parser.add_argument('--initial', type=float, nargs=4, default=(0.0, 0.0, 0.0, 0.0),
+                        metavar=('THETA1', 'THETA2', 'THETA1_DOT', 'THETA2_DOT'),
+                        help='initial state in rad and rad/s (default: at rest)')
+    parser.add_argument('--every', type=int, default=10,
+                        help='write every N-th step (default: %(default)s)')
+    parser.add_argument('--out', type=Path, default=None,
+                        help='CSV file to write (default: standard output)')
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the CLI; returns the exit status (2 for bad arguments or parameters)."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        segments = parse_segments(args.segments)
+        if args.every < 1:
+            raise ValueError('--every: must be >= 1')
+        params = load_vehicle(args.params, args.node_name) if args.params else MonowheelParams()
+        model = MonowheelModel(params, args.variant)
+        result = simulate(model, args.duration, dt=args.dt,
+                          engine_torque=_profile(segments, 1),
+                          brake_torque=_profile(segments, 2), initial_state=args.initial)
+    except (ParameterError, InputError, ValueError) as exc:
+        print(f'simulate: error: {exc}', file=sys.stderr)
+        return 2
+    if args.out is None:
+        summary = write_csv(sys.stdout, model, result, args.every)
+    else:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        with args.out.open('w', encoding='utf-8') as out:
+            summary = write_csv(out, model, result, args.every)
+    report = sys.stderr if args.out is None else sys.stdout
+    print(f'simulated {args.duration:g} s of the {args.variant} model '
+          f'({len(result.time) - 1} steps of {args.dt:g} s)', file=report)
+    for key, unit in (('top_speed', 'm/s'), ('final_speed', 'm/s'), ('distance', 'm'),
+                      ('peak_frame_angle', 'rad'), ('peak_slip_margin', '1'),
+                      ('engine_work', 'J')):
+        print(f'  {key:<17} {summary[key]:12.4f} {unit}', file=report)
+    if args.out is not None:
+        print(f'wrote {args.out}', file=report)
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,39 @@
+"""Build script for the monowheel_sim ament_python package (used by colcon and pip)."""
+
+from glob import glob
+import os
+
+from setuptools import find_packages, setup
+
+package_name = 'monowheel_sim'
+
+# One 'name = module:function' per executable; `ros2 run monowheel_sim <name>` runs it.
+# test/test_packaging.py checks that every entry imports and resolves to a callable.
+console_scripts = [
+    'simulate = monowheel_sim.tools.simulate:main',
+    'sim_node = monowheel_sim.nodes.sim_node:main',
+    'controller_node = monowheel_sim.nodes.controller_node:main',
+    'teleop_node = monowheel_sim.nodes.teleop_node:main',
+    'demo = monowheel_sim.tools.demo:main',
+]
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+        (os.path.join('share', package_name, 'config'), sorted(glob('config/*.yaml'))),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='monowheel_sim developers',
+    maintainer_email='monowheel-sim@example.com',
+    description='Monowheel vehicle dynamics model, offline simulation tools and ROS 2 nodes.',
+    license='Apache-2.0',
+    tests_require=['pytest'],
+    entry_points={
+        'console_scripts': console_scripts,
+    },
+)

@@ -1,0 +1,260 @@
+"""Helpers for multi-process rclpy tests: start ``sim_node`` as ``ros2 run`` would, and probe it.
+
+Every test module calls :func:`domain_id_for` with its own name, so modules never see each
+other's nodes; the tests run with ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` (and, through
+``scripts/test``, inside a network namespace of their own). Timeouts are generous: the machine
+may be slow and shared, and no test asserts on timing.
+"""
+
+from __future__ import annotations
+
+from collections import defaultdict
+from collections.abc import Callable, Iterable
+import os
+from pathlib import Path
+import signal
+import subprocess
+import sys
+import threading
+import time
+from typing import Any
+import zlib
+
+import rclpy
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
+
+ROOT = Path(__file__).resolve().parents[1]
+TIMEOUT = 30.0  # s: long enough for discovery and start-up on a loaded 2-core machine
+
+
+def domain_id_for(module: str) -> int:
+    """Return a ROS_DOMAIN_ID in 1..101 of the test module's own (stable across runs)."""
+    return 1 + zlib.crc32(module.encode()) % 101
+
+
+def ros_env(domain_id: int) -> dict[str, str]:
+    """Environment of a child process: localhost-only discovery on ``domain_id``."""
+    env = dict(os.environ)
+    for key in ('ROS_STATIC_PEERS', 'ROS_LOCALHOST_ONLY', 'ROS_DISCOVERY_SERVER',
+                'FASTDDS_DEFAULT_PROFILES_FILE'):
+        env.pop(key, None)
+    env['ROS_DOMAIN_ID'] = str(domain_id)
+    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    env['PYTHONUNBUFFERED'] = '1'
+    env['RCUTILS_COLORIZED_OUTPUT'] = '0'
+    env['PYTHONPATH'] = os.pathsep.join(filter(None, [str(ROOT), env.get('PYTHONPATH')]))
+    return env
+
+
+class NodeProcess:
+    """``sim_node`` in a child process (``python -m monowheel_sim.nodes.sim_node``).
+
+    ``module`` starts another node module the same way (e.g.
+    ``monowheel_sim.nodes.controller_node``).
+    """
+
+    def __init__(self, domain_id: int, params_file: Path | None = None, *,
+                 namespace: str = '', params: dict[str, Any] | None = None,
+                 log_dir: Path, module: str = 'monowheel_sim.nodes.sim_node') -> None:
+        """Start the node; ``params`` become ``-p name:=value`` overrides."""
+        cmd = [sys.executable, '-m', module, '--ros-args']
+        if params_file is not None:
+            cmd += ['--params-file', str(params_file)]
+        if namespace:
+            cmd += ['-r', f'__ns:={namespace}']
+        for name, value in (params or {}).items():
+            text = ('true' if value else 'false') if isinstance(value, bool) else repr(value)
+            cmd += ['-p', f'{name}:={text}']
+        log_dir.mkdir(parents=True, exist_ok=True)
+        tag = f'{namespace.strip("/") or "root"}-{time.monotonic_ns()}'
+        if module != 'monowheel_sim.nodes.sim_node':
+            tag = f'{module.rsplit(".", 1)[-1]}-{tag}'
+        self.stdout_path = log_dir / f'{tag}.out'
+        self.stderr_path = log_dir / f'{tag}.err'
+        self._out = self.stdout_path.open('wb')
+        self._err = self.stderr_path.open('wb')
+        self.proc = subprocess.Popen(cmd, cwd=ROOT, env=ros_env(domain_id), stdout=self._out,
+                                     stderr=self._err)
+
+    def wait(self, timeout: float = TIMEOUT) -> int:
+        """Wait for the process to end and return its exit status."""
+        try:
+            return self.proc.wait(timeout)
+        finally:
+            self._out.close()
+            self._err.close()
+
+    def stop(self, sig: int = signal.SIGINT, timeout: float = TIMEOUT) -> int:
+        """Send ``sig`` and wait; kill it if it does not end in time. Returns the status."""
+        if self.proc.poll() is None:
+            self.proc.send_signal(sig)
+        try:
+            return self.wait(timeout)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            self.proc.wait(TIMEOUT)
+            raise
+
+    @property
+    def stderr(self) -> str:
+        """Everything the node wrote to stderr so far."""
+        return self.stderr_path.read_text(errors='replace')
+
+    @property
+    def stdout(self) -> str:
+        """Everything the node wrote to stdout so far."""
+        return self.stdout_path.read_text(errors='replace')
+
+
+class Probe:
+    """A test-side rclpy node spinning in a background thread, recording messages."""
+
+    def __init__(self, domain_id: int, name: str = 'probe') -> None:
+        """Create a context on ``domain_id``, the node and its executor thread."""
+        self.context = Context()
+        rclpy.init(context=self.context, domain_id=domain_id,
+                   signal_handler_options=SignalHandlerOptions.NO)
+        self.node = Node(name, context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self._lock = threading.Lock()
+        self._messages: dict[str, list[tuple[float, Any]]] = defaultdict(list)
+        self._subs: dict[str, Any] = {}
+        self._pubs: dict[str, Any] = {}
+        self._clients: dict[str, Any] = {}
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._spin, daemon=True)
+        self._thread.start()
+
+    def _spin(self) -> None:
+        while not self._stop.is_set() and self.context.ok():
+            self.executor.spin_once(timeout_sec=0.05)
+
+    def close(self) -> None:
+        """Stop spinning and shut the context down."""
+        self._stop.set()
+        self._thread.join(TIMEOUT)
+        self.executor.shutdown()
+        self.node.destroy_node()
+        rclpy.try_shutdown(context=self.context)
+
+    # ------------------------------------------------------------------ topics
+
+    def subscribe(self, topic: str, msg_type: type, *, best_effort: bool = False) -> None:
+        """Record every message on ``topic`` with its wall-clock arrival time."""
+        if topic in self._subs:
+            return
+        qos = QoSProfile(depth=1000)
+        if best_effort:
+            qos.reliability = ReliabilityPolicy.BEST_EFFORT
+
+        def record(msg: Any, topic: str = topic) -> None:
+            with self._lock:
+                self._messages[topic].append((time.monotonic(), msg))
+
+        self._subs[topic] = self.node.create_subscription(msg_type, topic, record, qos)
+
+    def messages(self, topic: str) -> list[Any]:
+        """Return a copy of the messages received on ``topic`` so far."""
+        with self._lock:
+            return [m for _, m in self._messages[topic]]
+
+    def clear(self, topic: str | None = None) -> None:
+        """Forget the recorded messages (of one topic or all)."""
+        with self._lock:
+            if topic is None:
+                self._messages.clear()
+            else:
+                self._messages[topic].clear()
+
+    def publish(self, topic: str, msg: Any) -> None:
+        """Publish ``msg`` on ``topic`` (reliable, depth 10)."""
+        if topic not in self._pubs:
+            self._pubs[topic] = self.node.create_publisher(type(msg), topic, 10)
+        self._pubs[topic].publish(msg)
+
+    def wait_for_subscriber(self, topic: str, timeout: float = TIMEOUT) -> None:
+        """Wait until the node's publisher on ``topic`` has matched a subscriber."""
+        wait_until(lambda: self._pubs[topic].get_subscription_count() > 0, timeout,
+                   f'no subscriber on {topic}')
+
+    def wait_for(self, topic: str, predicate: Callable[[Any], bool] = lambda _m: True,
+                 timeout: float = TIMEOUT) -> Any:
+        """Wait for (and return) the first recorded message on ``topic`` matching."""
+        found: list[Any] = []
+
+        def check() -> bool:
+            for m in self.messages(topic):
+                if predicate(m):
+                    found.append(m)
+                    return True
+            return False
+
+        wait_until(check, timeout, f'no matching message on {topic}')
+        return found[0]
+
+    # ------------------------------------------------------------------ services, params
+
+    def call(self, srv_type: type, name: str, request: Any, timeout: float = TIMEOUT) -> Any:
+        """Call a service and return its response."""
+        client = self._clients.get(name)
+        if client is None:
+            client = self._clients[name] = self.node.create_client(srv_type, name)
+        if not client.wait_for_service(timeout_sec=timeout):
+            msg = f'service {name} not available'
+            raise TimeoutError(msg)
+        future = client.call_async(request)
+        wait_until(future.done, timeout, f'no response from {name}')
+        return future.result()
+
+    def set_parameters(self, node: str, params: Iterable[Parameter]) -> list[Any]:
+        """Set parameters of ``node`` (fully qualified); returns the SetParametersResults."""
+        from rcl_interfaces.srv import SetParameters
+        req = SetParameters.Request(parameters=[p.to_parameter_msg() for p in params])
+        return list(self.call(SetParameters, f'{node}/set_parameters', req).results)
+
+    def get_parameters(self, node: str, names: list[str]) -> list[Any]:
+        """Get parameter values (rcl_interfaces/ParameterValue) of ``node``."""
+        from rcl_interfaces.srv import GetParameters
+        req = GetParameters.Request(names=names)
+        return list(self.call(GetParameters, f'{node}/get_parameters', req).values)
+
+
+def wait_until(condition: Callable[[], bool], timeout: float = TIMEOUT,
+               what: str = 'condition') -> None:
+    """Poll ``condition`` every 20 ms until true; TimeoutError naming ``what`` after timeout."""
+    end = time.monotonic() + timeout
+    while not condition():
+        if time.monotonic() > end:
+            msg = f'timed out after {timeout:g} s: {what}'
+            raise TimeoutError(msg)
+        time.sleep(0.02)
+
+
+def stamp_ns(msg: Any) -> int:
+    """Return the header stamp of ``msg`` (or a Clock's time) in nanoseconds."""
+    t = msg.clock if hasattr(msg, 'clock') else msg.header.stamp
+    return t.sec * 1_000_000_000 + t.nanosec
+
+
+def diagnostics_values(msg: Any, name_suffix: str) -> dict[str, str]:
+    """Key/values of the status whose name ends with ``name_suffix`` in a DiagnosticArray."""
+    for status in msg.status:
+        if status.name.endswith(name_suffix):
+            return {kv.key: kv.value for kv in status.values}
+    msg_text = f'no diagnostic status ending in {name_suffix!r}'
+    raise KeyError(msg_text)
+
+
+def diagnostics_status(msg: Any, name_suffix: str) -> Any:
+    """Return the DiagnosticStatus whose name ends with ``name_suffix``."""
+    for status in msg.status:
+        if status.name.endswith(name_suffix):
+            return status
+    msg_text = f'no diagnostic status ending in {name_suffix!r}'
+    raise KeyError(msg_text)

@@ -1,0 +1,72 @@
+"""The main job: ``demo`` runs sim_node + controller_node and leaves a bag, a PNG and a summary.
+
+Runs the command as a user would (its own process), with a short profile to keep the test
+quick; the environment gives it this module's domain id and localhost discovery.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+import subprocess
+import sys
+
+from ros_helpers import ROOT, domain_id_for, ros_env
+
+DOMAIN = domain_id_for(__name__)
+
+
+def run_demo(*args: str, timeout: float = 240.0) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([sys.executable, '-m', 'monowheel_sim.tools.demo', *args], cwd=ROOT,
+                          env=ros_env(DOMAIN), capture_output=True, text=True, timeout=timeout,
+                          check=False)
+
+
+def test_demo_writes_a_readable_bag_a_png_and_a_summary(tmp_path: Path) -> None:
+    import matplotlib.image
+    from rclpy.serialization import deserialize_message
+    from rosbags.rosbag2 import Reader
+    from rosbags.typesys import Stores, get_typestore
+    from sensor_msgs.msg import JointState
+
+    out = tmp_path / 'run'
+    done = run_demo('--out', str(out), '--profile', '0:0, 0.5:6, 7:0', '--duration', '11')
+    assert done.returncode == 0, done.stderr
+    assert f'run directory: {out}' in done.stdout
+    for row in ('top speed', 'distance', 'peak frame angle', 'peak slip margin',
+                'energy used (engine)'):
+        assert row in done.stdout
+    assert (out / 'summary.txt').read_text().splitlines()[0].startswith('sim time')
+
+    typestore = get_typestore(Stores.ROS2_KILTED)
+    counts: dict[str, int] = {}
+    checked = 0
+    with Reader(out / 'bag') as reader:
+        assert [p.suffix for p in (out / 'bag').iterdir() if p.suffix != '.yaml'] == ['.mcap']
+        for conn, _, raw in reader.messages():
+            counts[conn.topic] = counts.get(conn.topic, 0) + 1
+            if conn.topic == '/joint_states' and checked < 20:
+                # rosbags and rclpy decode the same bytes to the same message (the raw CDR
+                # may differ in its padding, which rclpy leaves uninitialised).
+                ours = typestore.deserialize_cdr(raw, conn.msgtype)
+                theirs = deserialize_message(bytes(raw), JointState)
+                assert list(ours.name) == list(theirs.name)
+                assert list(ours.position) == list(theirs.position)
+                assert list(ours.velocity) == list(theirs.velocity)
+                assert (ours.header.stamp.sec, ours.header.stamp.nanosec) == (
+                    theirs.header.stamp.sec, theirs.header.stamp.nanosec)
+                checked += 1
+    for topic in ('/cmd_vel', '/cmd_torque', '/cmd_brake', '/joint_states', '/odom',
+                  '/contact_wrench', '/diagnostics', '/clock'):
+        assert counts.get(topic, 0) > 0, (topic, counts)
+    assert counts['/joint_states'] > 500  # 100 Hz over 11 s of sim time, minus start-up
+    image = matplotlib.image.imread(out / 'demo.png')
+    assert image.shape[0] > 500 and image.shape[1] > 500
+
+
+def test_demo_help_and_bad_arguments(tmp_path: Path) -> None:
+    done = run_demo('--help', timeout=60)
+    assert done.returncode == 0
+    assert '--profile' in done.stdout and '--params' in done.stdout
+    done = run_demo('--profile', '1:x', '--out', str(tmp_path / 'r'), timeout=60)
+    assert done.returncode == 2
+    assert "profile item '1:x': TIME and SPEED must be numbers" in done.stderr

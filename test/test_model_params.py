@@ -1,0 +1,147 @@
+"""Parameter declarations, validation and the parameter file."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from pathlib import Path
+
+import pytest
+
+from monowheel_sim.config import load_parameter_file, load_vehicle, render_parameter_file
+from monowheel_sim.model import PARAMETER_NAMES, PARAMETER_SPECS, MonowheelParams, ParameterError
+from monowheel_sim.tools import generate
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_names_are_exactly_the_issue_names():
+    assert PARAMETER_NAMES == (
+        'wheel_radius', 'wheel_mass', 'wheel_inertia', 'body_mass', 'body_cog_distance',
+        'body_cog_angle', 'body_inertia', 'rim_drive_radius', 'pinion_radius', 'gear_ratio',
+        'pinion_inertia', 'engine_inertia', 'rolling_resistance_length', 'air_drag_coefficient',
+        'bearing_damping', 'friction_coefficient', 'gravity', 'max_engine_torque',
+        'max_engine_power', 'max_brake_torque')
+
+
+def test_default_vehicle_is_the_specified_one():
+    p = MonowheelParams()
+    assert p.to_dict() == {
+        'wheel_radius': 0.75, 'wheel_mass': 35.0, 'wheel_inertia': 17.7, 'body_mass': 130.0,
+        'body_cog_distance': 0.30, 'body_cog_angle': math.pi / 2, 'body_inertia': 12.0,
+        'rim_drive_radius': 0.70, 'pinion_radius': 0.05, 'gear_ratio': 5.0,
+        'pinion_inertia': 0.002, 'engine_inertia': 0.003, 'rolling_resistance_length': 0.009,
+        'air_drag_coefficient': 0.35, 'bearing_damping': 0.5, 'friction_coefficient': 0.9,
+        'gravity': 9.81, 'max_engine_torque': 10.0, 'max_engine_power': 6000.0,
+        'max_brake_torque': 600.0}
+
+
+def test_derived_quantities_follow_replaced_fields():
+    p = dataclasses.replace(MonowheelParams(), gear_ratio=2.0, body_mass=100.0)
+    assert p.engine_ratio == pytest.approx(2.0 * 0.70 / 0.05)
+    assert p.pinion_ratio == pytest.approx(14.0)
+    assert p.total_mass == 135.0
+    assert p.system_cog_distance == pytest.approx(100.0 * 0.30 / 135.0)
+    assert p.pendulum_moment == pytest.approx(100.0 * 9.81 * 0.30)
+
+
+def test_int_is_accepted_as_float():
+    p = MonowheelParams(wheel_mass=40)
+    assert isinstance(p.wheel_mass, float)
+    assert p.wheel_mass == 40.0
+
+
+@pytest.mark.parametrize(('name', 'value', 'match'), [
+    ('wheel_radius', 0.0, r'^wheel_radius: must be > 0 m'),
+    ('wheel_mass', -1.0, r'^wheel_mass: must be > 0 kg'),
+    ('body_inertia', 0.0, r'^body_inertia: must be > 0'),
+    ('rolling_resistance_length', -0.001, r'^rolling_resistance_length: must be >= 0 m'),
+    ('air_drag_coefficient', -0.1, r'^air_drag_coefficient: must be >= 0'),
+    ('bearing_damping', -0.5, r'^bearing_damping: must be >= 0'),
+    ('body_mass', math.nan, r'^body_mass: must be finite'),
+    ('gravity', math.inf, r'^gravity: must be finite'),
+    ('gear_ratio', '5', r'^gear_ratio: must be a real number, got str'),
+    ('gear_ratio', True, r'^gear_ratio: must be a real number, got bool'),
+    ('body_cog_angle', 7.0, r'^body_cog_angle: must be <= 6.28'),
+    ('body_cog_angle', -7.0, r'^body_cog_angle: must be in \['),
+    ('wheel_mass', 35000.0, r'^wheel_mass: must be <= 10000'),
+    ('pinion_radius', 0.7, r'^pinion_radius: must be < rim_drive_radius'),
+    ('rim_drive_radius', 0.8, r'^rim_drive_radius: must be <= wheel_radius'),
+])
+def test_invalid_values_name_the_parameter_and_rule(name, value, match):
+    with pytest.raises(ParameterError, match=match):
+        MonowheelParams(**{name: value})
+
+
+def test_zero_drivetrain_inertia_is_allowed():
+    p = MonowheelParams(pinion_inertia=0.0, engine_inertia=0.0)
+    assert p.pinion_inertia == 0.0
+
+
+def test_unknown_key_is_rejected():
+    with pytest.raises(ParameterError, match=r'^wheel_raduis: unknown vehicle parameter'):
+        MonowheelParams.from_mapping({'wheel_raduis': 0.8})
+    assert MonowheelParams.from_mapping({'wheel_radius': 0.8}).wheel_radius == 0.8
+
+
+def test_parameter_error_is_a_value_error():
+    assert issubclass(ParameterError, ValueError)
+
+
+def test_every_default_satisfies_its_own_rule():
+    for spec in PARAMETER_SPECS:
+        assert spec.check(spec.default) == spec.default
+
+
+def test_committed_config_and_docs_are_generated_from_the_specs():
+    assert generate.main(['--check']) == 0
+
+
+def test_default_config_file_loads_to_the_default_vehicle():
+    assert load_vehicle(ROOT / 'config' / 'monowheel.yaml') == MonowheelParams()
+
+
+def test_rendered_file_round_trips_a_modified_vehicle(tmp_path):
+    p = dataclasses.replace(MonowheelParams(), wheel_radius=0.8, bearing_damping=0.0)
+    path = tmp_path / 'v.yaml'
+    path.write_text(render_parameter_file(p), encoding='utf-8')
+    assert load_vehicle(path) == p
+
+
+def _write(tmp_path: Path, text: str) -> Path:
+    path = tmp_path / 'bad.yaml'
+    path.write_text(text, encoding='utf-8')
+    return path
+
+
+def test_malformed_yaml_names_the_file_and_line(tmp_path):
+    path = _write(tmp_path, 'sim_node:\n  ros__parameters:\n    wheel_radius: [0.7\n')
+    with pytest.raises(ParameterError, match=r'bad\.yaml: malformed YAML at line \d+'):
+        load_parameter_file(path)
+
+
+def test_missing_section_and_file(tmp_path):
+    with pytest.raises(ParameterError, match=r"no parameters for node 'sim_node'"):
+        load_parameter_file(_write(tmp_path, 'other_node:\n  ros__parameters: {}\n'))
+    with pytest.raises(ParameterError, match=r'cannot read parameter file'):
+        load_parameter_file(tmp_path / 'missing.yaml')
+    with pytest.raises(ParameterError, match=r"section 'sim_node' must hold a ros__parameters"):
+        load_parameter_file(_write(tmp_path, 'sim_node:\n  wheel_radius: 0.7\n'))
+    with pytest.raises(ParameterError, match=r'expected a mapping'):
+        load_parameter_file(_write(tmp_path, '- 1\n- 2\n'))
+
+
+def test_bad_values_in_a_file_name_file_and_parameter(tmp_path):
+    path = _write(tmp_path, 'sim_node:\n  ros__parameters:\n    wheel_mass: -3.0\n')
+    with pytest.raises(ParameterError, match=r'bad\.yaml: wheel_mass: must be > 0 kg'):
+        load_vehicle(path)
+    path = _write(tmp_path, 'sim_node:\n  ros__parameters:\n    wheel_mas: 3.0\n')
+    with pytest.raises(ParameterError, match=r'bad\.yaml: wheel_mas: unknown parameter'):
+        load_vehicle(path)
+
+
+def test_wildcard_section_is_merged_and_overridden(tmp_path):
+    path = _write(tmp_path, '/**:\n  ros__parameters:\n    wheel_mass: 40.0\n    gravity: 9.8\n'
+                            'sim_node:\n  ros__parameters:\n    gravity: 1.62\n')
+    p = load_vehicle(path)
+    assert (p.wheel_mass, p.gravity) == (40.0, 1.62)

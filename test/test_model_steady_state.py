@@ -1,0 +1,107 @@
+"""Closed-form steady states reproduced by simulation, and the paper's eq. (24)."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import pytest
+
+from monowheel_sim.model import (
+    MonowheelModel,
+    MonowheelParams,
+    cruise,
+    paper_min_cruise_torque,
+    simulate,
+    top_speed,
+)
+
+P = MonowheelParams()
+NO_DRAG = dataclasses.replace(P, air_drag_coefficient=0.0)
+
+
+def test_paper_eq24_value():
+    # Ce = s M g r / (ie3 Ri) for the default vehicle.
+    assert paper_min_cruise_torque(P) == pytest.approx(0.009 * 165 * 9.81 * 0.05 / (5 * 0.7))
+
+
+def test_paper_eq24_is_the_breakaway_torque_of_the_paper_variant():
+    model = MonowheelModel(NO_DRAG, 'paper')
+    ce = paper_min_cruise_torque(NO_DRAG)
+    below = simulate(model, 3.0, engine_torque=0.999 * ce)
+    assert below.state[-1, 1] == 0.0 and below.state[-1, 3] == 0.0
+    above = simulate(model, 3.0, engine_torque=1.01 * ce)
+    assert above.state[-1, 3] > 0.0
+
+
+def test_paper_eq24_holds_a_constant_speed_with_the_cog_below_the_centre():
+    model = MonowheelModel(NO_DRAG, 'paper')
+    ce = paper_min_cruise_torque(NO_DRAG)
+    w = 2.0 / NO_DRAG.wheel_radius
+    result = simulate(model, 10.0, engine_torque=ce, initial_state=(0.0, 0.0, 0.0, w))
+    assert result.state[-1, 3] == pytest.approx(w, rel=1e-9)
+    assert max(abs(result.state[:, 0])) < 1e-9  # eq. (23): cos(phi) = 0 throughout
+
+
+@pytest.mark.parametrize('speed', [2.0, 8.0, 15.0])
+def test_paper_variant_cruise_with_drag_keeps_the_cog_below(speed):
+    c = cruise(P, speed, 'paper')
+    model = MonowheelModel(P, 'paper')
+    w = speed / P.wheel_radius
+    result = simulate(model, 5.0, engine_torque=c.engine_torque, apply_limits=False,
+                      initial_state=(0.0, 0.0, 0.0, w))
+    assert c.theta1 == 0.0
+    assert result.state[-1, 3] == pytest.approx(w, rel=1e-9)
+    assert max(abs(result.state[:, 0])) < 1e-9
+
+
+@pytest.mark.parametrize('speed', [0.5, 5.0, 12.0, 20.0])
+def test_full_model_cruise_tilts_the_frame_forward_as_predicted(speed):
+    c = cruise(P, speed)
+    c_ext = P.rolling_resistance_length * P.total_mass * P.gravity + (
+        P.wheel_radius * P.air_drag_coefficient * speed**2)
+    assert c.external_couple == pytest.approx(c_ext)
+    assert c.theta1 == pytest.approx(-math.asin(c_ext / P.pendulum_moment), rel=1e-12)
+    assert c.theta1 < 0.0  # forward: the CoG moves ahead of the centre
+    w = speed / P.wheel_radius
+    model = MonowheelModel(P)
+    result = simulate(model, 10.0, engine_torque=c.engine_torque, apply_limits=False,
+                      initial_state=(c.theta1, 0.0, 0.0, w))
+    assert max(abs(result.state[:, 0] - c.theta1)) < 1e-8
+    assert max(abs(result.state[:, 3] - w)) < 1e-8 * w
+
+
+def test_bearing_damping_costs_engine_couple_but_not_tilt():
+    stiff = dataclasses.replace(P, bearing_damping=5.0)
+    a, b = cruise(P, 10.0), cruise(stiff, 10.0)
+    assert b.theta1 == a.theta1
+    assert b.engine_torque - a.engine_torque == pytest.approx(
+        4.5 * (10.0 / P.wheel_radius) / P.engine_ratio)
+
+
+def test_full_model_settles_to_the_tilt_from_a_hanging_start():
+    """Check that the frame settles to the predicted tilt.
+
+    Started hanging at cruise speed, it swings about the tilt and the bearing damps it there.
+    """
+    damped = dataclasses.replace(P, bearing_damping=30.0)
+    c = cruise(damped, 6.0)
+    model = MonowheelModel(damped)
+    w = 6.0 / damped.wheel_radius
+    result = simulate(model, 60.0, dt=2e-3, engine_torque=c.engine_torque, apply_limits=False,
+                      initial_state=(0.0, 0.0, 0.0, w))
+    assert result.state[-1, 0] == pytest.approx(c.theta1, abs=2e-4)
+
+
+def test_no_cruise_beyond_the_pendulum_moment():
+    heavy_drag = dataclasses.replace(P, air_drag_coefficient=5.0)
+    with pytest.raises(ValueError, match='pendulum moment'):
+        cruise(heavy_drag, 20.0)
+
+
+def test_top_speed_is_power_limited_for_the_default_vehicle():
+    v = top_speed(P)
+    c = cruise(P, v)
+    assert c.engine_power == pytest.approx(P.max_engine_power, rel=1e-9)
+    assert c.engine_torque < P.max_engine_torque
+    assert 20.0 < v < 30.0

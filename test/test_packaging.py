@@ -1,0 +1,250 @@
+"""Checks of the packaging: package.xml, setup.py, setup.cfg and requirements/kilted.txt agree.
+
+These run without starting rclpy; they import the modules named by console_scripts entries.
+"""
+
+import ast
+import configparser
+import functools
+import importlib
+import importlib.metadata
+from pathlib import Path
+import re
+import runpy
+import sys
+from unittest import mock
+import xml.etree.ElementTree as ET
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+PACKAGE = 'monowheel_sim'
+
+# Top-level Python module -> rosdep key that provides it. An import of a module missing here
+# fails test_*_imports_are_declared: add the module with its rosdep key (and that key to
+# package.xml and ROSDEP_TO_PYPI below).
+MODULE_TO_ROSDEP = {
+    'rclpy': 'rclpy',
+    'std_msgs': 'std_msgs',
+    'geometry_msgs': 'geometry_msgs',
+    'sensor_msgs': 'sensor_msgs',
+    'nav_msgs': 'nav_msgs',
+    'rosgraph_msgs': 'rosgraph_msgs',
+    'std_srvs': 'std_srvs',
+    'diagnostic_msgs': 'diagnostic_msgs',
+    'visualization_msgs': 'visualization_msgs',
+    'builtin_interfaces': 'builtin_interfaces',
+    'rcl_interfaces': 'rcl_interfaces',
+    'ament_index_python': 'ament_index_python',
+    'numpy': 'python3-numpy',
+    'scipy': 'python3-scipy',
+    'yaml': 'python3-yaml',
+    'matplotlib': 'python3-matplotlib',
+    'rosbags': 'python3-rosbags',
+    'sympy': 'python3-sympy',
+    'pytest': 'python3-pytest',
+}
+
+# rosdep key -> distribution in requirements/kilted.txt (the PyPI install path); None for keys
+# with no PyPI counterpart there (the ament linters come with a ROS install only).
+ROSDEP_TO_PYPI = {
+    'rclpy': 'ros-rclpy',
+    'std_msgs': 'ros-std-msgs',
+    'geometry_msgs': 'ros-geometry-msgs',
+    'sensor_msgs': 'ros-sensor-msgs',
+    'nav_msgs': 'ros-nav-msgs',
+    'rosgraph_msgs': 'ros-rosgraph-msgs',
+    'std_srvs': 'ros-std-srvs',
+    'diagnostic_msgs': 'ros-diagnostic-msgs',
+    'visualization_msgs': 'ros-visualization-msgs',
+    'builtin_interfaces': 'ros-builtin-interfaces',
+    'rcl_interfaces': 'ros-rcl-interfaces',
+    'ament_index_python': 'ros-ament-index-python',
+    'python3-numpy': 'numpy',
+    'python3-scipy': 'scipy',
+    'python3-yaml': 'pyyaml',
+    'python3-matplotlib': 'matplotlib',
+    'python3-rosbags': 'rosbags',
+    'python3-sympy': 'sympy',
+    'python3-pytest': 'pytest',
+    'ament_copyright': None,
+    'ament_flake8': None,
+    'ament_pep257': None,
+}
+
+SCRIPT_DIR = '$base/lib/' + PACKAGE
+
+
+@functools.cache
+def package_xml() -> ET.Element:
+    return ET.parse(ROOT / 'package.xml').getroot()
+
+
+def depends(*tags: str) -> set[str]:
+    return {element.text.strip() for tag in tags for element in package_xml().iter(tag)}
+
+
+@functools.cache
+def setup_kwargs() -> dict:
+    """Run setup.py with setuptools.setup replaced, and return the arguments it was given."""
+    captured = {}
+    with (
+        pytest.MonkeyPatch.context() as patch,
+        mock.patch('setuptools.setup', lambda **kwargs: captured.update(kwargs)),
+    ):
+        patch.chdir(ROOT)  # setup.py globs relative paths, as colcon and pip run it
+        runpy.run_path(str(ROOT / 'setup.py'), run_name='__main__')
+    return captured
+
+
+def console_scripts() -> list[str]:
+    return list(setup_kwargs()['entry_points']['console_scripts'])
+
+
+def imported_modules(path: Path) -> set[str]:
+    """Top-level names of the absolute imports in a Python file, wherever they occur."""
+    names = set()
+    for node in ast.walk(ast.parse(path.read_text(encoding='utf-8'), filename=str(path))):
+        if isinstance(node, ast.Import):
+            names.update(alias.name.partition('.')[0] for alias in node.names)
+        elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+            names.add(node.module.partition('.')[0])
+    return names
+
+
+def undeclared_imports(files: list[Path], declared: set[str], local: set[str]) -> list[str]:
+    problems = []
+    for path in files:
+        for module in sorted(imported_modules(path) - local - set(sys.stdlib_module_names)):
+            key = MODULE_TO_ROSDEP.get(module)
+            where = path.relative_to(ROOT)
+            if key is None:
+                problems.append(
+                    f'{where}: imports {module!r}, which is not in MODULE_TO_ROSDEP '
+                    f'(test/test_packaging.py): add it with its rosdep key'
+                )
+            elif key not in declared:
+                problems.append(f'{where}: imports {module!r}, but package.xml lacks {key!r}')
+    return problems
+
+
+def normalise(distribution: str) -> str:
+    return re.sub(r'[-_.]+', '-', distribution).lower()
+
+
+def pinned_requirements() -> dict[str, str]:
+    pins = {}
+    for line in (ROOT / 'requirements' / 'kilted.txt').read_text(encoding='utf-8').splitlines():
+        line = line.split('#', 1)[0].strip()
+        if line:
+            name, _, version = line.partition('==')
+            pins[normalise(re.sub(r'\[.*\]', '', name))] = version
+    return pins
+
+
+def test_package_xml_is_format_3_ament_python():
+    root = package_xml()
+    assert root.tag == 'package'
+    assert root.get('format') == '3'
+    assert root.findtext('name') == PACKAGE
+    assert re.fullmatch(r'\d+\.\d+\.\d+', root.findtext('version', ''))
+    assert root.findtext('description', '').strip()
+    assert root.findtext('license') == 'Apache-2.0'
+    maintainer = root.find('maintainer')
+    assert maintainer is not None
+    assert maintainer.get('email')
+    assert root.findtext('export/build_type') == 'ament_python'
+
+
+def test_package_imports_are_exec_depends():
+    files = sorted((ROOT / PACKAGE).rglob('*.py'))
+    assert files, f'no Python files under {PACKAGE}/'
+    problems = undeclared_imports(files, depends('exec_depend', 'depend'), {PACKAGE})
+    assert not problems, '\n'.join(problems)
+
+
+def test_test_imports_are_declared():
+    files = sorted((ROOT / 'test').rglob('*.py'))
+    local = {PACKAGE, 'conftest'} | {path.stem for path in files}
+    declared = depends('exec_depend', 'depend', 'test_depend')
+    problems = undeclared_imports(files, declared, local)
+    assert not problems, '\n'.join(problems)
+
+
+def test_requirements_are_exact_pins():
+    text = (ROOT / 'requirements' / 'kilted.txt').read_text(encoding='utf-8')
+    for line in text.splitlines():
+        line = line.split('#', 1)[0].strip()
+        if line:
+            assert re.fullmatch(r'[A-Za-z0-9][A-Za-z0-9._-]*(\[[\w,-]+\])?==[^=\s]+', line), line
+
+
+def test_requirements_provide_every_dependency():
+    pins = pinned_requirements()
+    for key in sorted(depends('exec_depend', 'depend', 'test_depend')):
+        assert key in ROSDEP_TO_PYPI, (
+            f'package.xml names {key!r}, which is not in ROSDEP_TO_PYPI (test/test_packaging.py)'
+        )
+        distribution = ROSDEP_TO_PYPI[key]
+        if distribution is not None:
+            assert normalise(distribution) in pins, (
+                f'package.xml names {key!r}, but requirements/kilted.txt does not pin '
+                f'{distribution!r}'
+            )
+
+
+def test_setup_matches_package_xml():
+    kwargs = setup_kwargs()
+    assert kwargs['name'] == package_xml().findtext('name')
+    assert kwargs['version'] == package_xml().findtext('version')
+    assert kwargs['license'] == package_xml().findtext('license')
+
+
+def test_setup_cfg_puts_scripts_where_ros2_run_looks():
+    config = configparser.RawConfigParser()
+    config.read(ROOT / 'setup.cfg', encoding='utf-8')
+    assert config.get('develop', 'script_dir') == SCRIPT_DIR
+    assert config.get('install', 'install_scripts') == SCRIPT_DIR
+
+
+def test_data_files_exist_and_include_ament_marker():
+    data_files = dict(setup_kwargs()['data_files'])
+    marker = ROOT / 'resource' / PACKAGE
+    assert marker.is_file()
+    assert data_files['share/ament_index/resource_index/packages'] == ['resource/' + PACKAGE]
+    assert 'package.xml' in data_files['share/' + PACKAGE]
+    for destination, sources in data_files.items():
+        for source in sources:
+            assert (ROOT / source).is_file(), f'{destination}: {source} does not exist'
+
+
+def test_every_python_folder_is_a_package():
+    # An editable install finds modules in any folder, a colcon or wheel install only in the
+    # packages setup.py lists, i.e. folders with an __init__.py.
+    packages = set(setup_kwargs()['packages'])
+    for path in sorted((ROOT / PACKAGE).rglob('*.py')):
+        folder = path.parent.relative_to(ROOT)
+        assert '.'.join(folder.parts) in packages, f'{folder}/ has no __init__.py'
+
+
+@pytest.mark.parametrize('entry', console_scripts())
+def test_console_script_resolves_to_callable(entry):
+    match = re.fullmatch(r'\s*([\w-]+)\s*=\s*([\w.]+):([\w.]+)\s*', entry)
+    assert match, f'malformed console_scripts entry {entry!r}'
+    _, module_name, attribute = match.groups()
+    target = importlib.import_module(module_name)
+    for part in attribute.split('.'):
+        target = getattr(target, part)
+    assert callable(target), f'{entry}: {attribute} is not callable'
+
+
+def test_installed_entry_points_are_current():
+    try:
+        installed = importlib.metadata.distribution(PACKAGE)
+    except importlib.metadata.PackageNotFoundError:
+        pytest.skip(f'{PACKAGE} is not installed in this environment')
+    have = {
+        f'{ep.name} = {ep.value}' for ep in installed.entry_points.select(group='console_scripts')
+    }
+    want = {re.sub(r'\s*=\s*', ' = ', entry.strip()) for entry in console_scripts()}
+    assert have == want, 'stale install: reinstall the package (scripts/test does so itself)'

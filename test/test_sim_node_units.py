@@ -1,0 +1,212 @@
+"""The parts of sim_node that need no running ROS graph: options, stepper, messages, docs."""
+
+from __future__ import annotations
+
+import itertools
+import math
+from pathlib import Path
+
+import pytest
+
+from monowheel_sim.config import load_parameter_file, render_parameter_file, vehicle_from_values
+from monowheel_sim.model import (
+    PARAMETER_SPECS,
+    MonowheelModel,
+    MonowheelParams,
+    ParameterError,
+    simulate,
+)
+from monowheel_sim.nodes.messages import Frames, Sample, StateMessages, joint_efforts
+from monowheel_sim.nodes.parameters import KNOWN_NAMES, descriptor
+from monowheel_sim.nodes.stepper import CommandError, Stepper
+from monowheel_sim.sim_options import SIM_OPTION_NAMES, SIM_OPTIONS, check_options
+from monowheel_sim.tools.generate import INTERFACES_DOC, render_interfaces_doc
+
+MODEL = MonowheelModel(MonowheelParams())
+
+
+# ---------------------------------------------------------------------- options
+
+
+def test_defaults_are_valid() -> None:
+    opts = check_options({})
+    assert opts.dt == 1e-3
+    assert opts.steps_per(opts.publish_rate_hz) == 10
+    assert opts.initial_state == (0.0, 0.0, 0.0, 0.0)
+
+
+@pytest.mark.parametrize(('values', 'message'), [
+    ({'physics_rate_hz': 0.0}, r'physics_rate_hz: must be in \(0, 100000\] Hz, got 0.0'),
+    ({'real_time_factor': -1}, r'real_time_factor: must be in \[0, 1000\] 1, got -1.0'),
+    ({'cmd_timeout': math.nan}, r'cmd_timeout: must be finite, got nan'),
+    ({'publish_clock': 1}, r'publish_clock: must be true or false, got int 1'),
+    ({'variant': 'exact'}, r'variant: must be one of full, paper'),
+    ({'odom_frame_id': ' '}, r'odom_frame_id: must not be empty'),
+    ({'publish_rate_hz': 2000.0}, r'publish_rate_hz: must be <= physics_rate_hz'),
+    ({'initial_theta1': 'x'}, r'initial_theta1: must be a real number, got str'),
+    ({'real_time_factr': 1.0}, r'real_time_factr: unknown node parameter'),
+])
+def test_bad_options_name_the_parameter_and_rule(values: dict, message: str) -> None:
+    with pytest.raises(ParameterError, match=message):
+        check_options(values)
+
+
+def test_an_int_for_a_double_option_becomes_a_double() -> None:
+    opts = check_options({'physics_rate_hz': 500, 'real_time_factor': 2})
+    assert isinstance(opts.physics_rate_hz, float) and opts.physics_rate_hz == 500.0
+    assert isinstance(opts.real_time_factor, float)
+
+
+def test_every_parameter_has_a_descriptor_with_description_and_range() -> None:
+    assert {s.name for s in PARAMETER_SPECS} | set(SIM_OPTION_NAMES) == KNOWN_NAMES
+    for name in KNOWN_NAMES:
+        d = descriptor(name)
+        assert d.name == name and d.description and d.additional_constraints
+    wheel = descriptor('wheel_radius')
+    assert wheel.floating_point_range[0].to_value == 10.0
+    assert not wheel.read_only
+    assert descriptor('physics_rate_hz').read_only
+    assert descriptor('variant').read_only
+
+
+def test_rendered_parameter_file_round_trips(tmp_path: Path) -> None:
+    path = tmp_path / 'monowheel.yaml'
+    path.write_text(render_parameter_file(options={'real_time_factor': 0.0}), encoding='utf-8')
+    values = load_parameter_file(path)
+    assert vehicle_from_values(values, SIM_OPTION_NAMES) == MonowheelParams()
+    opts = check_options({k: v for k, v in values.items() if k in SIM_OPTION_NAMES})
+    assert opts.real_time_factor == 0.0
+    assert opts.variant == 'full' and opts.publish_clock is True
+    assert [o.name for o in SIM_OPTIONS] == [k for k in values if k in SIM_OPTION_NAMES]
+
+
+def test_interfaces_doc_table_is_up_to_date() -> None:
+    text = INTERFACES_DOC.read_text(encoding='utf-8')
+    assert render_interfaces_doc(text) == text, 'run python -m monowheel_sim.tools.generate'
+
+
+# ---------------------------------------------------------------------- stepper
+
+
+def test_stepper_reproduces_simulate_with_commands_and_timeouts() -> None:
+    """Commands at given steps, limits and the sim-time timeout: simulate()'s states exactly."""
+    sim = Stepper(MODEL, 1e-3, (0.0, 0.0, 0.0, 0.0), cmd_timeout=0.25)
+    script = {100: ('torque', 12.0), 400: ('brake', 50.0), 420: ('torque', -3.0)}
+    states = [sim.state]
+    for k in range(1000):
+        if k in script:
+            sim.command(*script[k])
+        assert sim.step()
+        states.append(sim.state)
+
+    def ce(t: float) -> float:
+        k = round(t / 1e-3)
+        return 12.0 if 100 <= k < 350 else -3.0 if 420 <= k < 670 else 0.0
+
+    def cb(t: float) -> float:
+        return 50.0 if 400 <= round(t / 1e-3) < 650 else 0.0
+
+    ref = simulate(MODEL, 1.0, dt=1e-3, engine_torque=ce, brake_torque=cb)
+    assert [list(s) for s in states] == ref.state.tolist()
+    assert sim.applied == (ref.engine_torque[999], ref.brake_torque[999])
+    assert sim.torque.timed_out and sim.brake.timed_out
+
+
+def test_run_in_chunks_is_step_by_step() -> None:
+    """Stepper.run(n), the node's hot path, gives exactly the states of n calls of step()."""
+    script = {0: ('torque', 9.0), 130: ('brake', 40.0), 137: ('torque', -2.0)}
+    one = Stepper(MODEL, 1e-3, (0.0, 0.0, 0.0, 0.0), cmd_timeout=0.05)
+    chunked = Stepper(MODEL, 1e-3, (0.0, 0.0, 0.0, 0.0), cmd_timeout=0.05)
+    for k in range(300):
+        if k in script:
+            one.command(*script[k])
+        assert one.step()
+    starts = sorted({*script, 7, 60, 61, 200, 300})
+    for a, b in itertools.pairwise(starts):
+        if a in script:
+            chunked.command(*script[a])
+        assert chunked.run(b - a) == b - a
+        if a == 137:  # the torque times out at 187, inside this chunk
+            assert chunked.torque.timed_out
+    assert (chunked.k, chunked.state, chunked.applied) == (one.k, one.state, one.applied)
+    assert chunked.torque.timed_out and chunked.brake.timed_out
+    frozen = Stepper(MODEL, 1e-3, (0.0, 0.0, 0.0, 1e200))
+    assert frozen.run(5) == 0 and frozen.k == 0 and 'step 0' in (frozen.failure or '')
+
+
+def test_bad_commands_are_rejected_and_the_last_valid_one_kept() -> None:
+    sim = Stepper(MODEL, 1e-3, (0.0, 0.0, 0.0, 0.0))
+    sim.command('torque', 4.0)
+    for which, value, message in (('torque', math.nan, r'cmd_torque: must be finite, got nan'),
+                                  ('torque', -math.inf, r'cmd_torque: must be finite'),
+                                  ('brake', -0.5, r'cmd_brake: must be >= 0 N m, got -0.5')):
+        with pytest.raises(CommandError, match=message):
+            sim.command(which, value)
+    assert sim.rejected == 3
+    assert sim.requested() == (4.0, 0.0)
+
+
+def test_a_non_finite_state_freezes_until_reset() -> None:
+    sim = Stepper(MODEL, 1e-3, (0.0, 0.0, 0.0, 1e200))
+    assert not sim.step()
+    assert sim.failure is not None and 'step 0' in sim.failure
+    k, state = sim.k, sim.state
+    assert not sim.step() and (sim.k, sim.state) == (k, state)
+    sim.reset((0.0, 0.0, 0.0, 0.0))
+    assert sim.failure is None and sim.step() and sim.k == k + 1
+
+
+def test_reset_keeps_time_and_clears_commands() -> None:
+    sim = Stepper(MODEL, 1e-3, (0.0, 0.0, 0.0, 0.0))
+    sim.command('torque', 5.0)
+    for _ in range(50):
+        sim.step()
+    sim.reset((0.1, 0.0, 0.0, 0.0))
+    assert sim.k == 50 and sim.time == 50 * 1e-3
+    assert sim.state == (0.1, 0.0, 0.0, 0.0) and sim.requested() == (0.0, 0.0)
+
+
+# ---------------------------------------------------------------------- messages
+
+
+def _sample(state: tuple[float, float, float, float], ce: float, cb: float) -> Sample:
+    return Sample(1_234_000_000, state, (ce, cb), MODEL.evaluate(state, ce, cb))
+
+
+def test_joint_efforts_are_the_couples_between_the_bodies() -> None:
+    sample = _sample((0.1, 2.0, 0.3, 1.5), 6.0, 20.0)
+    frame, wheel = joint_efforts(MODEL, sample)
+    ev = sample.evaluation
+    # The internal couples cancel; what is left is the ground's rolling resistance.
+    assert frame + wheel == pytest.approx(-ev.rolling_couple, abs=1e-9)
+    ne = MODEL.params.engine_ratio
+    assert wheel == pytest.approx(ne * 6.0 - ev.brake_couple - 0.5 * (1.5 - 0.3)
+                                  - ev.rolling_couple)
+    paper = MonowheelModel(MonowheelParams(), 'paper')
+    s = Sample(0, sample.state, (6.0, 0.0), paper.evaluate(sample.state, 6.0, 0.0))
+    assert joint_efforts(paper, s)[0] == 0.0
+
+
+def test_state_messages_share_stamp_and_follow_rep103() -> None:
+    msgs = StateMessages(MODEL, Frames())
+    sample = _sample((0.2, 3.0, 0.0, 2.0), 0.0, 0.0)
+    R = MODEL.params.wheel_radius
+    js = msgs.joint_state(sample)
+    odom = msgs.odometry(sample)
+    pose = msgs.wheel_pose(sample)
+    wrench = msgs.contact_wrench(sample)
+    for m in (js, odom, pose, wrench):
+        assert (m.header.stamp.sec, m.header.stamp.nanosec) == (1, 234_000_000)
+    assert list(js.name) == ['frame_joint', 'wheel_joint']
+    assert list(js.position) == [0.2, 3.0]
+    assert odom.pose.pose.position.x == R * 3.0 and odom.twist.twist.linear.x == R * 2.0
+    assert (odom.header.frame_id, odom.child_frame_id) == ('odom', 'base_link')
+    assert pose.pose.orientation.y == math.sin(1.5)
+    assert wrench.wrench.force.z == sample.evaluation.fy > 0.0
+    assert wrench.header.frame_id == 'wheel_contact'
+    markers = msgs.markers(sample).markers
+    assert [m.id for m in markers] == [0, 1, 2, 3]
+    cog = markers[3].pose.position
+    phi = MODEL.params.body_cog_angle + 0.2
+    assert cog.x == pytest.approx(R * 3.0 + 0.3 * math.cos(phi))
+    assert cog.z == pytest.approx(R - 0.3 * math.sin(phi))
