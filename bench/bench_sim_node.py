@@ -42,6 +42,7 @@ import sys
 import tempfile
 import threading
 import time
+from typing import Any
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
@@ -70,6 +71,30 @@ def _machine(before: list[int], after: list[int]) -> str:
 def _percentile(values: list[float], q: float) -> float:
     ordered = sorted(values)
     return ordered[min(len(ordered) - 1, round(q / 100 * (len(ordered) - 1)))]
+
+
+class _Spinner:
+    """Spins the probe's executor in a thread; stopped while subscriptions change."""
+
+    def __init__(self, executor: Any) -> None:
+        self._executor = executor
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+
+    def _spin(self) -> None:
+        while not self._stop.is_set():
+            self._executor.spin_once(timeout_sec=0.05)
+
+    def start(self) -> None:
+        self._stop.clear()
+        self._thread = threading.Thread(target=self._spin, daemon=True)
+        self._thread.start()
+
+    def stop(self) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(5)
+            self._thread = None
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -128,9 +153,7 @@ def main(argv: list[str] | None = None) -> int:
     joints_sub = probe.create_subscription(JointState, 'joint_states', on_joints, 1000)
     probe.create_subscription(DiagnosticArray, 'diagnostics', on_diag, 100)
     cmd = probe.create_publisher(Float64, 'cmd_torque', 10)
-    stop = threading.Event()
-    spinner = threading.Thread(target=lambda: [executor.spin_once(timeout_sec=0.05)
-                                               for _ in iter(stop.is_set, True)], daemon=True)
+    spinner = _Spinner(executor)
     spinner.start()
     params = Path(tempfile.mkdtemp()) / 'monowheel.yaml'
 
@@ -213,10 +236,12 @@ def main(argv: list[str] | None = None) -> int:
               f'max {max(latencies) * 1e3:.2f} ms')
 
     # ---------------------------------------------------------------- as fast as possible
+    spinner.stop()  # entities must not be destroyed while another thread spins them
     probe.destroy_subscription(joints_sub)
     for raw in (False, True):
         sub = probe.create_subscription(JointState, 'joint_states',
                                         on_raw_joints if raw else on_joints, 1000, raw=raw)
+        spinner.start()
         with lock:
             joints.clear()
         node = run_node(0.0)
@@ -237,6 +262,7 @@ def main(argv: list[str] | None = None) -> int:
         cpu1, probe1, machine1 = _cpu_seconds(node.pid), _cpu_seconds(os.getpid()), _cpu_times()
         node.terminate()
         node.wait(30)
+        spinner.stop()
         probe.destroy_subscription(sub)
         wall = t_last - t_first
         sim_s = (s_last - s_first) * 1e-9
@@ -250,8 +276,36 @@ def main(argv: list[str] | None = None) -> int:
               f'{sim_s / node_cpu:.1f}), this process {100 * (probe1 - probe0) / wall:.0f} % '
               'of one core')
         print(_machine(machine0, machine1))
-    stop.set()
-    spinner.join(5)
+    # ------------------------------------- as fast as possible, no state subscriber at all
+    # The node skips topics nobody subscribes to, so this is its stepping speed with only the
+    # 1 Hz diagnostics published: the factor read from its own diagnostics (sim time over
+    # wall time between the first and the last report).
+    with lock:
+        diags.clear()
+    spinner.start()
+    node = run_node(0.0)
+    cpu0 = None
+    while True:
+        with lock:
+            reports = list(diags)
+        if len(reports) >= 2 and cpu0 is None:
+            cpu0, sim0, wall0 = _cpu_seconds(node.pid), float(reports[-1]['sim_time']), \
+                time.monotonic()
+            machine0 = _cpu_times()
+        if cpu0 is not None and float(reports[-1]['sim_time']) - sim0 >= args.fast_duration:
+            break
+        time.sleep(0.05)
+    cpu1, wall1, machine1 = _cpu_seconds(node.pid), time.monotonic(), _cpu_times()
+    sim1 = float(reports[-1]['sim_time'])
+    node.terminate()
+    node.wait(30)
+    print(f'== real_time_factor 0 (as fast as possible), {args.fast_duration:g} s of sim time, '
+          'no state subscriber (diagnostics only)')
+    print(f'real-time factor: {(sim1 - sim0) / (wall1 - wall0):.1f}x (node diagnostics)')
+    print(f'CPU: sim_node {(cpu1 - cpu0) / (sim1 - sim0) * 1e3:.1f} ms per sim s '
+          f'(sim s per CPU s of the node: {(sim1 - sim0) / (cpu1 - cpu0):.1f})')
+    print(_machine(machine0, machine1))
+    spinner.stop()
     executor.shutdown()
     probe.destroy_node()
     rclpy.try_shutdown()
