@@ -22,8 +22,20 @@
   <exec_depend>std_srvs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>visualization_msgs</exec_depend>
+  <!-- /tf from sim_node (optional at run time: without it /tf is off, see the node's log). -->
+  <exec_depend>tf2_msgs</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
 
-  <!-- Python libraries (rosdep keys). -->
+  <!-- launch/sim.launch.py: launch, the robot description, RViz and ros2 bag record. -->
+  <exec_depend>launch</exec_depend>
+  <exec_depend>launch_ros</exec_depend>
+  <exec_depend>robot_state_publisher</exec_depend>
+  <exec_depend>rviz2</exec_depend>
+  <exec_depend>ros2bag</exec_depend>
+  <exec_depend>rosbag2_storage_mcap</exec_depend>
+
+  <!-- Python libraries (rosdep keys of rosdistro's rosdep/python.yaml). python3-rosbags has no
+       key there: skip it in rosdep install and pip install rosbags (README, For ROS users). -->
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
@@ -35,6 +47,11 @@
   <test_depend>ament_copyright</test_depend>
   <test_depend>ament_flake8</test_depend>
   <test_depend>ament_pep257</test_depend>
+  <test_depend>ament_xmllint</test_depend>
+  <test_depend>python3-lxml</test_depend>
+  <test_depend>python3-catkin-pkg</test_depend>
+  <!-- test/test_colcon.py builds a workspace with colcon. -->
+  <test_depend>python3-colcon-common-extensions</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

@@ -11,10 +11,13 @@ package_name = 'monowheel_sim'
 # test/test_packaging.py checks that every entry imports and resolves to a callable.
 console_scripts = [
     'simulate = monowheel_sim.tools.simulate:main',
+    'analyze = monowheel_sim.tools.analyze:main',
     'sim_node = monowheel_sim.nodes.sim_node:main',
     'controller_node = monowheel_sim.nodes.controller_node:main',
     'teleop_node = monowheel_sim.nodes.teleop_node:main',
     'demo = monowheel_sim.tools.demo:main',
+    'record = monowheel_sim.tools.record:main',
+    'plot = monowheel_sim.tools.plot:main',
 ]
 
 setup(
@@ -25,6 +28,9 @@ setup(
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
         (os.path.join('share', package_name, 'config'), sorted(glob('config/*.yaml'))),
+        (os.path.join('share', package_name, 'launch'), sorted(glob('launch/*.launch.py'))),
+        (os.path.join('share', package_name, 'urdf'), sorted(glob('urdf/*.urdf'))),
+        (os.path.join('share', package_name, 'rviz'), sorted(glob('rviz/*.rviz'))),
     ],
     install_requires=['setuptools'],
     zip_safe=True,

@@ -35,6 +35,7 @@ sim_node:
     cmd_timeout:        0.5                  # [s] sim time without a command after which that command goes to 0; 0 disables (in [0, 3600])
     publish_markers:    true                 # [-] publish the markers topic (RViz) (true or false)
     marker_rate_hz:     10.0                 # [Hz] markers per second of sim time; rounded to whole physics steps (in (0, 100000])
+    publish_tf:         true                 # [-] broadcast the odom -> base_link transform on /tf, stamped like odom (needs tf2_msgs: without it, as on the PyPI install path, /tf is off and the node says so at start-up) (true or false, read-only)
     odom_frame_id:      "odom"               # [-] fixed frame of odom, wheel_pose and markers (REP 105) (non-empty)
     base_frame_id:      "base_link"          # [-] child frame of odom: the wheel centre, x forward, z up, not rotating (non-empty)
     contact_frame_id:   "wheel_contact"      # [-] frame of contact_wrench: the contact point, axes parallel to odom (non-empty)

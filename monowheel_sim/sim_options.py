@@ -117,6 +117,10 @@ SIM_OPTIONS: tuple[SimOption, ...] = (
     SimOption('publish_markers', 'bool', True, '-', 'publish the markers topic (RViz)'),
     _rate('marker_rate_hz', 10.0, 'markers per second of sim time; rounded to whole physics '
           'steps'),
+    SimOption('publish_tf', 'bool', True, '-',
+              'broadcast the odom -> base_link transform on /tf, stamped like odom (needs '
+              'tf2_msgs: without it, as on the PyPI install path, /tf is off and the node says '
+              'so at start-up)', read_only=True),
     SimOption('odom_frame_id', 'string', 'odom', '-',
               'fixed frame of odom, wheel_pose and markers (REP 105)'),
     SimOption('base_frame_id', 'string', 'base_link', '-',
@@ -146,6 +150,7 @@ class SimOptions:
     cmd_timeout: float
     publish_markers: bool
     marker_rate_hz: float
+    publish_tf: bool
     odom_frame_id: str
     base_frame_id: str
     contact_frame_id: str

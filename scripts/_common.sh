@@ -1,12 +1,15 @@
 # shellcheck shell=bash
 # Shared helpers for the scripts in this folder. Source it, do not execute it:
 #
-#   ensure_venv            create or update .venv/ and put it first on PATH
+#   ensure_venv            create or update the venv of $MONOWHEEL_DISTRO, put it first on PATH
 #   ros_env                export a localhost-only ROS 2 environment on a private domain id
 #   in_private_netns CMD   run CMD in a network namespace of its own (loopback only)
 #
 # Settings (environment):
-#   MONOWHEEL_VENV           venv folder (default: <repo>/.venv)
+#   MONOWHEEL_DISTRO         ROS 2 distribution of the venv: kilted (default) or jazzy; its
+#                            pins are requirements/<distro>.txt
+#   MONOWHEEL_VENV           venv folder (default: <repo>/.venv for kilted, <repo>/.venv-<distro>
+#                            for any other distribution)
 #   MONOWHEEL_ROS_DOMAIN_ID  ROS_DOMAIN_ID to use instead of one derived from the PID
 #   CI=true                  in_private_netns fails instead of degrading to LOCALHOST only
 #
@@ -19,7 +22,22 @@ if [[ "${BASH_SOURCE[0]}" == "$0" ]]; then
 fi
 
 MW_ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-MW_VENV="${MONOWHEEL_VENV:-$MW_ROOT/.venv}"
+MW_DISTROS=(kilted jazzy)  # every distribution CI tests (.ci/run), the default first
+MW_DISTRO="${MONOWHEEL_DISTRO:-kilted}"
+case " ${MW_DISTROS[*]} " in
+    *" $MW_DISTRO "*) ;;
+    *)
+        printf '%s: MONOWHEEL_DISTRO=%s: must be one of: %s\n' "${0##*/}" "$MW_DISTRO" \
+            "${MW_DISTROS[*]}" >&2
+        exit 2
+        ;;
+esac
+if [[ "$MW_DISTRO" == kilted ]]; then
+    MW_VENV="${MONOWHEEL_VENV:-$MW_ROOT/.venv}"
+else
+    MW_VENV="${MONOWHEEL_VENV:-$MW_ROOT/.venv-$MW_DISTRO}"
+fi
+MW_REQUIREMENTS="$MW_ROOT/requirements/$MW_DISTRO.txt"
 MW_STAMP="$MW_VENV/.monowheel-stamp"
 
 mw_log() { printf '[%s] %s\n' "${0##*/}" "$*" >&2; }
@@ -28,7 +46,7 @@ mw_die() {
     exit 1
 }
 
-# Print the path of a Python 3.11 interpreter (the ROS 2 Kilted wheels are cp311 only).
+# Print the path of a Python 3.11 interpreter (the ROS 2 Kilted and Jazzy wheels are cp311 only).
 mw_find_python() {
     local candidate
     for candidate in python3.11 python3; do
@@ -39,22 +57,22 @@ mw_find_python() {
             return 0
         fi
     done
-    mw_die "Python 3.11 is needed (the ROS 2 Kilted wheels are built for CPython 3.11):" \
+    mw_die "Python 3.11 is needed (the ROS 2 wheels are built for CPython 3.11):" \
         "neither python3.11 nor a python3 of version 3.11 is on PATH"
 }
 
-# What the venv was built from, one 'key=sha256' per line. Changing requirements/kilted.txt
+# What the venv was built from, one 'key=sha256' per line. Changing requirements/<distro>.txt
 # rebuilds the venv from scratch (so it holds exactly the pins); changing the packaging files
 # only reinstalls the package (new entry points, data files).
 _mw_want_stamp() {
     local req pkg
-    req="$(sha256sum <"$MW_ROOT/requirements/kilted.txt")"
+    req="$(sha256sum <"$MW_REQUIREMENTS")"
     pkg="$(cd "$MW_ROOT" && cat setup.py setup.cfg package.xml | sha256sum)"
     printf 'requirements=%s\npackage=%s\n' "${req%% *}" "${pkg%% *}"
 }
 
 _mw_activate() {
-    export VIRTUAL_ENV="$MW_VENV"
+    export VIRTUAL_ENV="$MW_VENV" MONOWHEEL_DISTRO="$MW_DISTRO"
     case ":$PATH:" in
         *":$MW_VENV/bin:"*) ;;
         *) export PATH="$MW_VENV/bin:$PATH" ;;
@@ -74,13 +92,17 @@ _mw_activate() {
 
 # The editable install (PEP 660) leaves setup.py's data_files out, so they are linked into
 # the venv prefix here, the way `colcon build --symlink-install` would: the ament index
-# marker, package.xml and config/ (edits in the repo take effect without a reinstall).
+# marker, package.xml, config/, launch/, urdf/ and rviz/ (edits in the repo take effect
+# without a reinstall).
 _mw_link_share() {
     local share="$MW_VENV/share"
     mkdir -p "$share/ament_index/resource_index/packages" "$share/monowheel_sim"
     cp "$MW_ROOT/resource/monowheel_sim" "$share/ament_index/resource_index/packages/"
     ln -sfn "$MW_ROOT/package.xml" "$share/monowheel_sim/package.xml"
-    ln -sfn "$MW_ROOT/config" "$share/monowheel_sim/config"
+    local dir
+    for dir in config launch urdf rviz; do
+        ln -sfn "$MW_ROOT/$dir" "$share/monowheel_sim/$dir"
+    done
 }
 
 ensure_venv() {
@@ -109,11 +131,11 @@ ensure_venv() {
             mw_die "$MW_VENV exists and is not a venv; refusing to clear it"
         fi
         python="$(mw_find_python)"
-        mw_log "creating $MW_VENV with $python and installing requirements/kilted.txt ..."
+        mw_log "creating $MW_VENV with $python and installing requirements/$MW_DISTRO.txt ..."
         rm -f "$MW_STAMP"
         "$python" -m venv --clear "$MW_VENV"
         "$MW_VENV/bin/python" -m pip install --require-virtualenv --disable-pip-version-check \
-            --quiet --progress-bar off -r "$MW_ROOT/requirements/kilted.txt"
+            --quiet --progress-bar off -r "$MW_REQUIREMENTS"
         local check
         check="$("$MW_VENV/bin/python" -m pip check 2>&1)" \
             || mw_die "pip check found inconsistent requirements in $MW_VENV: $check"
@@ -129,7 +151,7 @@ ensure_venv() {
         # `setup.py develop` (which pip falls back to with setuptools < 64) honours
         # [develop] script_dir and hides them in $MW_VENV/lib/monowheel_sim, off PATH.
         # Hence --no-build-isolation: the build uses the setuptools/wheel pinned in
-        # requirements/kilted.txt (>= 64, reproducible, nothing fetched). The scripts' check
+        # requirements/<distro>.txt (>= 64, reproducible, nothing fetched). The scripts' check
         # below catches a regression. setup.cfg's dirs stay as they are for colcon/ros2 run.
         "$MW_VENV/bin/python" -m pip install --require-virtualenv --disable-pip-version-check \
             --quiet --progress-bar off --no-build-isolation --no-deps --editable "$MW_ROOT"

@@ -29,7 +29,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 
 ROOT = Path(__file__).resolve().parents[1]
-TIMEOUT = 30.0  # s: long enough for discovery and start-up on a loaded 2-core machine
+TIMEOUT = 60.0  # s: long enough for discovery and start-up on a loaded 2-core machine
 
 
 def domain_id_for(module: str) -> int:

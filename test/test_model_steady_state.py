@@ -5,12 +5,14 @@ from __future__ import annotations
 import dataclasses
 import math
 
+import numpy as np
 import pytest
 
 from monowheel_sim.model import (
     MonowheelModel,
     MonowheelParams,
     cruise,
+    overturn_limit,
     paper_min_cruise_torque,
     simulate,
     top_speed,
@@ -105,3 +107,29 @@ def test_top_speed_is_power_limited_for_the_default_vehicle():
     assert c.engine_power == pytest.approx(P.max_engine_power, rel=1e-9)
     assert c.engine_torque < P.max_engine_torque
     assert 20.0 < v < 30.0
+
+
+def test_overturn_limit_closed_form_matches_a_slow_ramp():
+    """Check the quasi-static drive limit by ramping the engine couple slowly.
+
+    At 0.02 N m/s in the lossless full model the frame reaches the critical tilt within 1 %.
+    """
+    limit = overturn_limit(P)
+    lossless = dataclasses.replace(P, air_drag_coefficient=0.0, bearing_damping=0.0,
+                                   rolling_resistance_length=0.0)
+    rate = 0.02
+    run = simulate(MonowheelModel(lossless), 1.2 * limit.engine_torque / rate, dt=2e-3,
+                   engine_torque=lambda t: rate * t, apply_limits=False)
+    past = np.flatnonzero(-run.state[:, 0] > limit.tilt)
+    assert past.size > 0  # it does go over
+    assert run.engine_torque[past[0]] == pytest.approx(limit.engine_torque, rel=0.01)
+    # Beyond the critical tilt the equilibrium is lost: the frame swings over the top.
+    assert np.min(run.state[:, 0]) < -math.pi / 2
+
+
+def test_drivetrain_inertia_moves_the_overturn_limit_by_more_than_10_percent():
+    limit = overturn_limit(P)
+    assert limit.wheel_couple / limit.textbook_couple > 1.10
+    massless = dataclasses.replace(P, pinion_inertia=0.0, engine_inertia=0.0)
+    bare = overturn_limit(massless)
+    assert bare.wheel_couple == pytest.approx(bare.textbook_couple, rel=1e-12)

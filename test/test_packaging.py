@@ -1,4 +1,4 @@
-"""Checks of the packaging: package.xml, setup.py, setup.cfg and requirements/kilted.txt agree.
+"""Checks of the packaging: package.xml, setup.py, setup.cfg and requirements/*.txt agree.
 
 These run without starting rclpy; they import the modules named by console_scripts entries.
 """
@@ -8,6 +8,7 @@ import configparser
 import functools
 import importlib
 import importlib.metadata
+import os
 from pathlib import Path
 import re
 import runpy
@@ -36,6 +37,9 @@ MODULE_TO_ROSDEP = {
     'builtin_interfaces': 'builtin_interfaces',
     'rcl_interfaces': 'rcl_interfaces',
     'ament_index_python': 'ament_index_python',
+    'tf2_msgs': 'tf2_msgs',
+    'launch': 'launch',
+    'launch_ros': 'launch_ros',
     'numpy': 'python3-numpy',
     'scipy': 'python3-scipy',
     'yaml': 'python3-yaml',
@@ -43,10 +47,17 @@ MODULE_TO_ROSDEP = {
     'rosbags': 'python3-rosbags',
     'sympy': 'python3-sympy',
     'pytest': 'python3-pytest',
+    'lxml': 'python3-lxml',
+    'catkin_pkg': 'python3-catkin-pkg',
+    'ament_copyright': 'ament_copyright',
+    'ament_flake8': 'ament_flake8',
+    'ament_pep257': 'ament_pep257',
+    'ament_xmllint': 'ament_xmllint',
 }
 
-# rosdep key -> distribution in requirements/kilted.txt (the PyPI install path); None for keys
-# with no PyPI counterpart there (the ament linters come with a ROS install only).
+# rosdep key -> distribution in requirements/<distro>.txt (the PyPI install path); None for keys
+# with no PyPI counterpart there (tf2_msgs, launch, RViz, ros2 bag and the ament linters come
+# with a ROS install only).
 ROSDEP_TO_PYPI = {
     'rclpy': 'ros-rclpy',
     'std_msgs': 'ros-std-msgs',
@@ -67,10 +78,22 @@ ROSDEP_TO_PYPI = {
     'python3-rosbags': 'rosbags',
     'python3-sympy': 'sympy',
     'python3-pytest': 'pytest',
+    'python3-lxml': 'lxml',
+    'python3-catkin-pkg': 'catkin-pkg',
+    'python3-colcon-common-extensions': 'colcon-common-extensions',
+    'tf2_msgs': None,
+    'launch': None,
+    'launch_ros': None,
+    'robot_state_publisher': None,
+    'rviz2': None,
+    'ros2bag': None,
+    'rosbag2_storage_mcap': None,
     'ament_copyright': None,
     'ament_flake8': None,
     'ament_pep257': None,
+    'ament_xmllint': None,
 }
+DISTROS = ('kilted', 'jazzy')
 
 SCRIPT_DIR = '$base/lib/' + PACKAGE
 
@@ -132,9 +155,10 @@ def normalise(distribution: str) -> str:
     return re.sub(r'[-_.]+', '-', distribution).lower()
 
 
-def pinned_requirements() -> dict[str, str]:
+def pinned_requirements(distro: str) -> dict[str, str]:
     pins = {}
-    for line in (ROOT / 'requirements' / 'kilted.txt').read_text(encoding='utf-8').splitlines():
+    path = ROOT / 'requirements' / f'{distro}.txt'
+    for line in path.read_text(encoding='utf-8').splitlines():
         line = line.split('#', 1)[0].strip()
         if line:
             name, _, version = line.partition('==')
@@ -171,16 +195,18 @@ def test_test_imports_are_declared():
     assert not problems, '\n'.join(problems)
 
 
-def test_requirements_are_exact_pins():
-    text = (ROOT / 'requirements' / 'kilted.txt').read_text(encoding='utf-8')
+@pytest.mark.parametrize('distro', DISTROS)
+def test_requirements_are_exact_pins(distro):
+    text = (ROOT / 'requirements' / f'{distro}.txt').read_text(encoding='utf-8')
     for line in text.splitlines():
         line = line.split('#', 1)[0].strip()
         if line:
             assert re.fullmatch(r'[A-Za-z0-9][A-Za-z0-9._-]*(\[[\w,-]+\])?==[^=\s]+', line), line
 
 
-def test_requirements_provide_every_dependency():
-    pins = pinned_requirements()
+@pytest.mark.parametrize('distro', DISTROS)
+def test_requirements_provide_every_dependency(distro):
+    pins = pinned_requirements(distro)
     for key in sorted(depends('exec_depend', 'depend', 'test_depend')):
         assert key in ROSDEP_TO_PYPI, (
             f'package.xml names {key!r}, which is not in ROSDEP_TO_PYPI (test/test_packaging.py)'
@@ -188,7 +214,7 @@ def test_requirements_provide_every_dependency():
         distribution = ROSDEP_TO_PYPI[key]
         if distribution is not None:
             assert normalise(distribution) in pins, (
-                f'package.xml names {key!r}, but requirements/kilted.txt does not pin '
+                f'package.xml names {key!r}, but requirements/{distro}.txt does not pin '
                 f'{distribution!r}'
             )
 
@@ -248,3 +274,16 @@ def test_installed_entry_points_are_current():
     }
     want = {re.sub(r'\s*=\s*', ' = ', entry.strip()) for entry in console_scripts()}
     assert have == want, 'stale install: reinstall the package (scripts/test does so itself)'
+
+
+def test_venv_has_the_rclpy_of_its_distribution():
+    # scripts/test exports MONOWHEEL_DISTRO; .ci/run runs the suite once per distribution.
+    distro = os.environ.get('MONOWHEEL_DISTRO')
+    if distro is None:
+        pytest.skip('MONOWHEEL_DISTRO is not set (the suite was not started by scripts/test)')
+    try:
+        have = importlib.metadata.version('ros-rclpy')
+    except importlib.metadata.PackageNotFoundError:
+        pytest.skip('rclpy is not a PyPI wheel here (a ROS install)')
+    assert have == pinned_requirements(distro)['ros-rclpy'], (
+        f'the venv of {distro} has ros-rclpy {have}, requirements/{distro}.txt pins another')

@@ -8,7 +8,14 @@ from .dynamics import VARIANTS, Evaluation, Mode, MonowheelModel, State, Variant
 from .errors import InputError, ParameterError
 from .integrator import SimulationResult, advance, simulate, step
 from .params import PARAMETER_NAMES, PARAMETER_SPECS, MonowheelParams, ParamSpec
-from .steady_state import CruiseState, cruise, paper_min_cruise_torque, top_speed
+from .steady_state import (
+    CruiseState,
+    OverturnLimit,
+    cruise,
+    overturn_limit,
+    paper_min_cruise_torque,
+    top_speed,
+)
 
 __all__ = [
     'PARAMETER_NAMES',
@@ -20,6 +27,7 @@ __all__ = [
     'Mode',
     'MonowheelModel',
     'MonowheelParams',
+    'OverturnLimit',
     'ParamSpec',
     'ParameterError',
     'SimulationResult',
@@ -28,6 +36,7 @@ __all__ = [
     'advance',
     'cruise',
     'limit_couples',
+    'overturn_limit',
     'paper_min_cruise_torque',
     'simulate',
     'step',

@@ -44,7 +44,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 import math
-from typing import Literal
+from typing import Any, Literal
 
 from . import integrator
 from .errors import InputError
@@ -267,36 +267,8 @@ class MonowheelModel:
     # ------------------------------------------------------------------ the equations
 
     def _terms(self, x: State, ce: float) -> tuple[float, float, float, float, float]:
-        """Return m12, f1, f2 (without brake and rolling resistance), Fy0 and Fy1.
-
-        The normal force is Fy = Fy0 + Fy1 * theta1_ddot (linear in the frame acceleration).
-        This runs four times per RK4 step: locals instead of attribute look-ups, on purpose.
-        """
-        th1, _, w1, w2 = x
-        phi = self._alpha + th1
-        sphi = math.sin(phi)
-        cphi = math.cos(phi)
-        m12s = self._m12s
-        m12 = self._m12c - m12s * sphi
-        R = self._R
-        v = R * w2
-        # Gravity on the inner body: -dV/dtheta1 with V = mrho * g * (1 - sin(phi)).
-        f1 = self._gravity_moment * cphi
-        # Velocity product of Lagrange's equation for theta2: -d(m12)/dtheta1 * theta1_dot^2
-        # (the theta1_dot * theta2_dot products cancel in both equations).
-        # Air drag k*S*v|v| at the wheel centre, lever R about the axle's virtual displacement.
-        f2 = m12s * cphi * w1 * w1 - self._kS * R * v * abs(v)
-        torque = self._ne * ce
-        if self._full:
-            # Engine couple between frame and engine shaft: +ne*Ce on the wheel, the reaction
-            # on the frame (which the paper omits).
-            # Bearing damping, an internal couple: drags the frame along with the wheel.
-            d = self._damping * (w2 - w1)
-            mrho = self._mrho
-            return (m12, f1 - torque + d, f2 + torque - d,
-                    self._weight + mrho * sphi * w1 * w1, -mrho * cphi)
-        # Paper: engine couple on the wheel only; Crr = s * M * g, a constant normal force.
-        return m12, f1, f2 + torque, self._weight, 0.0
+        """Return m12, f1, f2 (without brake and rolling resistance), Fy0 and Fy1 at ``x``."""
+        return terms(self, x[0], x[2], x[3], ce, math.sin, math.cos)
 
     def solve(self, x: State, ce: float, cb: float,
               mode: Mode) -> tuple[float, float, float, float, float]:
@@ -307,8 +279,7 @@ class MonowheelModel:
         is the reaction that keeps its velocity constant; ``rolling_limit`` is the largest
         rolling couple at this instant, s * Fy (plus Cb in the paper variant).
         """
-        m12, f1, f2, fy0, fy1 = self._terms(x, ce)
-        m11, m22, s = self._m11, self._m22, self._s
+        m12, f1, f2, fy0, fy1 = terms(self, x[0], x[2], x[3], ce, math.sin, math.cos)
         sr, sb = mode
         if self._full:
             extra = 0.0
@@ -320,26 +291,12 @@ class MonowheelModel:
             # Paper variant: the brake is merged into the wheel couple (extra limit cb).
             extra, bslip, sb = cb, 0.0, 1
         if sr != 0 and sb != 0:
-            # Slip: rolling couple sr * s * Fy with Fy linear in theta1_ddot -> 2x2 solve.
-            a21 = m12 + sr * s * fy1
-            b1 = f1 + bslip
-            b2 = f2 - bslip - sr * (s * fy0 + extra)
-            det = m11 * m22 - m12 * a21
-            a1 = (b1 * m22 - m12 * b2) / det
-            limit = s * (fy0 + fy1 * a1) + extra
-            return a1, (m11 * b2 - a21 * b1) / det, sr * limit, bslip, limit
+            return slipping(self, m12, f1, f2, fy0, fy1, sr, bslip, extra)
         if sb != 0:
-            # Wheel stuck (theta2_ddot = 0): the rolling couple is the reaction.
-            a1 = (f1 + bslip) / m11
-            return a1, 0.0, f2 - bslip - m12 * a1, bslip, s * (fy0 + fy1 * a1) + extra
+            return wheel_stuck(self, m12, f1, f2, fy0, fy1, bslip, extra)
         if sr != 0:
-            # Brake stuck: frame and wheel accelerate together; the sum of the rows drops B.
-            a = ((f1 + f2 - sr * (s * fy0 + extra))
-                 / (m11 + 2.0 * m12 + m22 + sr * s * fy1))
-            limit = s * (fy0 + fy1 * a) + extra
-            return a, a, sr * limit, (m11 + m12) * a - f1, limit
-        # Both stuck: everything at rest relative to the ground; two reactions.
-        return 0.0, 0.0, f1 + f2, -f1, s * fy0 + extra
+            return brake_stuck(self, m12, f1, f2, fy0, fy1, sr, extra)
+        return both_stuck(self, f1, f2, fy0, extra)
 
     def mode_at(self, x: State, ce: float, cb: float) -> Mode:
         """Return the contact mode at a state: slipping where an element moves, else stick or slip.
@@ -412,6 +369,83 @@ class MonowheelModel:
         # Vertical: Fy - (M1 + M2) g = M1 * yG1''.
         fy = self._weight + self._mrho * (sphi * w1 * w1 - cphi * a1)
         return fx, fy
+
+
+# ---------------------------------------------------------------------- the equations
+# Written once, for floats (MonowheelModel, with math.sin/cos) and for numpy arrays of many
+# vehicles (monowheel_sim.model.batch, with np.sin/cos): ``c`` is anything with the model's
+# coefficient attributes (_alpha, _m11, ...), floats or arrays alike.
+
+
+def terms(c: Any, th1: Any, w1: Any, w2: Any, ce: Any, sin: Any, cos: Any) -> tuple[Any, ...]:
+    """Return m12, f1, f2 (without brake and rolling resistance), Fy0 and Fy1.
+
+    The normal force is Fy = Fy0 + Fy1 * theta1_ddot (linear in the frame acceleration). This
+    runs four times per RK4 step: locals instead of attribute look-ups, on purpose.
+    """
+    phi = c._alpha + th1
+    sphi = sin(phi)
+    cphi = cos(phi)
+    m12s = c._m12s
+    m12 = c._m12c - m12s * sphi
+    R = c._R
+    v = R * w2
+    # Gravity on the inner body: -dV/dtheta1 with V = mrho * g * (1 - sin(phi)).
+    f1 = c._gravity_moment * cphi
+    # Velocity product of Lagrange's equation for theta2: -d(m12)/dtheta1 * theta1_dot^2
+    # (the theta1_dot * theta2_dot products cancel in both equations).
+    # Air drag k*S*v|v| at the wheel centre, lever R about the axle's virtual displacement.
+    f2 = m12s * cphi * w1 * w1 - c._kS * R * v * abs(v)
+    torque = c._ne * ce
+    if c._full:
+        # Engine couple between frame and engine shaft: +ne*Ce on the wheel, the reaction on
+        # the frame (which the paper omits).
+        # Bearing damping, an internal couple: drags the frame along with the wheel.
+        d = c._damping * (w2 - w1)
+        mrho = c._mrho
+        return (m12, f1 - torque + d, f2 + torque - d,
+                c._weight + mrho * sphi * w1 * w1, -mrho * cphi)
+    # Paper: engine couple on the wheel only; Crr = s * M * g, a constant normal force.
+    return m12, f1, f2 + torque, c._weight + 0.0 * f1, 0.0 * f1
+
+
+def slipping(c: Any, m12: Any, f1: Any, f2: Any, fy0: Any, fy1: Any, sr: Any, bslip: Any,
+             extra: Any) -> tuple[Any, ...]:
+    """Both elements slipping: rolling couple sr * (s * Fy + extra), Fy linear in theta1''.
+
+    Moving the Fy term to the left gives a non-symmetric 2x2 system, solved by Cramer's rule.
+    Returns (theta1'', theta2'', rolling couple, brake couple, rolling limit).
+    """
+    m11, m22, s = c._m11, c._m22, c._s
+    a21 = m12 + sr * s * fy1
+    b1 = f1 + bslip
+    b2 = f2 - bslip - sr * (s * fy0 + extra)
+    det = m11 * m22 - m12 * a21
+    a1 = (b1 * m22 - m12 * b2) / det
+    limit = s * (fy0 + fy1 * a1) + extra
+    return a1, (m11 * b2 - a21 * b1) / det, sr * limit, bslip, limit
+
+
+def wheel_stuck(c: Any, m12: Any, f1: Any, f2: Any, fy0: Any, fy1: Any, bslip: Any,
+                extra: Any) -> tuple[Any, ...]:
+    """Wheel stuck (theta2'' = 0): the rolling couple is the reaction (same returns)."""
+    a1 = (f1 + bslip) / c._m11
+    return a1, 0.0 * a1, f2 - bslip - m12 * a1, bslip, c._s * (fy0 + fy1 * a1) + extra
+
+
+def brake_stuck(c: Any, m12: Any, f1: Any, f2: Any, fy0: Any, fy1: Any, sr: Any,
+                extra: Any) -> tuple[Any, ...]:
+    """Brake stuck: frame and wheel accelerate together; the sum of the rows drops B."""
+    s = c._s
+    a = (f1 + f2 - sr * (s * fy0 + extra)) / (c._m11 + 2.0 * m12 + c._m22 + sr * s * fy1)
+    limit = s * (fy0 + fy1 * a) + extra
+    return a, a, sr * limit, (c._m11 + m12) * a - f1, limit
+
+
+def both_stuck(c: Any, f1: Any, f2: Any, fy0: Any, extra: Any) -> tuple[Any, ...]:
+    """Both stuck: at rest relative to the ground; two reactions."""
+    zero = 0.0 * f1
+    return zero, zero, f1 + f2, -f1, c._s * fy0 + extra
 
 
 def _sign(v: float) -> int:

@@ -20,10 +20,11 @@ import math
 
 from scipy.optimize import brentq
 
-from .dynamics import Variant
+from .dynamics import MonowheelModel, Variant
 from .params import MonowheelParams
 
-__all__ = ['CruiseState', 'cruise', 'paper_min_cruise_torque', 'top_speed']
+__all__ = ['CruiseState', 'OverturnLimit', 'cruise', 'overturn_limit', 'paper_min_cruise_torque',
+           'top_speed']
 
 
 def paper_min_cruise_torque(params: MonowheelParams) -> float:
@@ -105,3 +106,45 @@ def top_speed(params: MonowheelParams, variant: Variant = 'full') -> float:
         if hi > 1e4:
             return math.inf
     return float(brentq(margin, 0.0, hi, xtol=1e-12, rtol=1e-14))
+
+
+@dataclass(frozen=True)
+class OverturnLimit:
+    """Largest quasi-static couples before the frame swings over the top (full model).
+
+    ``wheel_couple`` [N m] is the drive (or brake) couple between frame and wheel; the
+    engine's share is ``engine_torque = wheel_couple / ne`` [N m]. ``tilt`` [rad] is the frame
+    angle from hanging at which the equilibrium is lost. ``textbook_couple`` is the form
+    M1*g*rho1 / sqrt(1 - c^2), c = M1*rho1*R / I_w, which ignores the drivetrain rotors.
+    """
+
+    wheel_couple: float
+    engine_torque: float
+    tilt: float
+    textbook_couple: float
+
+
+def overturn_limit(params: MonowheelParams) -> OverturnLimit:
+    """Quasi-static overturn limit of a drive (or, by symmetry, brake) couple; no losses.
+
+    With the frame quasi-static (theta1' = theta1'' = 0) and a couple tau between frame and
+    wheel, the wheel equation gives theta2'' = tau / m22 and the frame equation
+    M1 g rho1 sin(beta) = tau (A - B cos(beta)), beta the tilt from hanging (alpha = pi/2),
+    A = 1 + m12c / m22 (the rotors' coupling) and B = M1 R rho1 / m22. The right side grows
+    faster than the left beyond cos(beta*) = B / A, where tau reaches its largest value
+    tau_max = M1 g rho1 / sqrt(A^2 - B^2). Rolling resistance, drag and bearing damping are
+    left out (they shift the limit by a couple of the order of s * M * g).
+    """
+    model = MonowheelModel(params)
+    m22 = model._m22
+    a = 1.0 + model._m12c / m22
+    b = model._m12s / m22
+    if not a > b:
+        msg = 'the rotors couple frame and wheel so strongly that no quasi-static limit exists'
+        raise ValueError(msg)
+    k = params.pendulum_moment
+    tau = k / math.sqrt(a * a - b * b)
+    c = params.body_mass * params.body_cog_distance * params.wheel_radius / (
+        params.total_mass * params.wheel_radius**2 + params.wheel_inertia)
+    return OverturnLimit(tau, tau / params.engine_ratio, math.acos(b / a),
+                         k / math.sqrt(1.0 - c * c))

@@ -21,7 +21,7 @@ import math
 
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import Point, PoseStamped, WrenchStamped
+from geometry_msgs.msg import Point, PoseStamped, TransformStamped, WrenchStamped
 from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
@@ -29,12 +29,19 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from ..model import Evaluation, MonowheelModel, State
 
+try:  # a ROS install has tf2_msgs; PyPI has no wheel of it, so there the node runs without /tf
+    from tf2_msgs.msg import TFMessage
+except ImportError:
+    TFMessage = None
+
 __all__ = [
     'JOINT_NAMES',
     'ODOM_VARIANCE',
+    'TF_AVAILABLE',
     'Frames',
     'Sample',
     'StateMessages',
+    'TFMessage',
     'diagnostic_array',
     'diagnostic_status',
     'joint_efforts',
@@ -44,6 +51,9 @@ __all__ = [
 
 #: Joint names of ``joint_states``, in state order: the frame (theta1), the wheel (theta2).
 JOINT_NAMES = ('frame_joint', 'wheel_joint')
+
+#: Whether tf2_msgs is importable, i.e. whether :meth:`StateMessages.tf` can build /tf messages.
+TF_AVAILABLE = TFMessage is not None
 
 #: Variance on the diagonal of the odometry covariances. The simulated odometry is the model's
 #: exact slip-free pose and twist (ground truth; the planar model fixes y, z, roll and yaw), so
@@ -151,6 +161,11 @@ class StateMessages:
         self._wrench.header.stamp = self._stamp
         self._wrench_force = self._wrench.wrench.force
         self._wrench_torque = self._wrench.wrench.torque
+        self._transform = TransformStamped()
+        self._transform.header.stamp = self._stamp
+        self._transform.transform.rotation.w = 1.0
+        self._transform_translation = self._transform.transform.translation
+        self._tf = None if TFMessage is None else TFMessage(transforms=[self._transform])
         self.set_frames(frames)
 
     def set_frames(self, frames: Frames) -> None:
@@ -160,6 +175,8 @@ class StateMessages:
         self._odom.child_frame_id = frames.base
         self._wheel.header.frame_id = frames.odom
         self._wrench.header.frame_id = frames.contact
+        self._transform.header.frame_id = frames.odom
+        self._transform.child_frame_id = frames.base
 
     def clock(self, ns: int) -> Clock:
         """rosgraph_msgs/Clock at ``ns``."""
@@ -191,6 +208,25 @@ class StateMessages:
         self._odom_position.z = R
         self._odom_velocity.x = R * sample.state[3]
         return self._odom
+
+    def transform(self, sample: Sample) -> TransformStamped:
+        """geometry_msgs/TransformStamped ``odom`` -> ``base_link``: the pose of :meth:`odometry`.
+
+        Translation (R * theta2, 0, R), identity rotation, the same stamp as ``odom``.
+        """
+        R = self.model.params.wheel_radius
+        self._set_sample_stamp(sample.stamp_ns)
+        self._transform_translation.x = R * sample.state[1]
+        self._transform_translation.z = R
+        return self._transform
+
+    def tf(self, sample: Sample) -> TFMessage:
+        """tf2_msgs/TFMessage holding :meth:`transform` (RuntimeError without tf2_msgs)."""
+        if self._tf is None:
+            msg = 'tf2_msgs is not installed: /tf messages cannot be built'
+            raise RuntimeError(msg)
+        self.transform(sample)
+        return self._tf
 
     def wheel_pose(self, sample: Sample) -> PoseStamped:
         """geometry_msgs/PoseStamped of the wheel in ``odom``: centre, rotation theta2 about +y."""

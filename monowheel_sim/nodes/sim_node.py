@@ -57,7 +57,7 @@ from .parameters import as_double, declare_all, validate
 from .runner import spin_node
 from .stepper import CommandError, Stepper
 
-__all__ = ['MAX_CATCH_UP_S', 'QOS_CLOCK', 'QOS_COMMAND', 'QOS_STATE', 'SimNode', 'main']
+__all__ = ['MAX_CATCH_UP_S', 'QOS_CLOCK', 'QOS_COMMAND', 'QOS_STATE', 'QOS_TF', 'SimNode', 'main']
 
 #: Commands: reliable, keep the last 10, volatile (a late joiner must not get stale commands).
 QOS_COMMAND = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
@@ -70,6 +70,11 @@ QOS_STATE = QOS_COMMAND
 QOS_CLOCK = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                        reliability=ReliabilityPolicy.BEST_EFFORT,
                        durability=DurabilityPolicy.VOLATILE)
+
+#: /tf: reliable, keep the last 100, volatile (tf2_ros' broadcaster QoS).
+QOS_TF = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
+                    reliability=ReliabilityPolicy.RELIABLE,
+                    durability=DurabilityPolicy.VOLATILE)
 
 #: Most sim time one wake-up may integrate to catch up with the wall clock [s].
 MAX_CATCH_UP_S = 0.1
@@ -185,6 +190,12 @@ class SimNode(Node):
             (self._pub_wheel, self._msgs.wheel_pose),
             (self._pub_wrench, self._msgs.contact_wrench),
         )
+        if opts.publish_tf and messages.TF_AVAILABLE:  # odom -> base_link, stamped like odom
+            pub_tf = self.create_publisher(messages.TFMessage, '/tf', QOS_TF)
+            self._state_streams += ((pub_tf, self._msgs.tf),)
+        elif opts.publish_tf:
+            self.get_logger().info('/tf is off: tf2_msgs is not installed (odom carries the '
+                                   'same odom -> base_link pose)')
         # Polled for subscribers: the state streams, then markers and /clock (if published).
         self._polled = (*(pub for pub, _ in self._state_streams), self._pub_markers,
                         *(() if self._pub_clock is None else (self._pub_clock,)))
@@ -393,7 +404,8 @@ class SimNode(Node):
     def _publish_boundaries(self, k: int, *, force: bool = False) -> None:
         live = self._subscribed()
         clock = self._pub_clock
-        if clock is not None and (force or k % self._n_clock == 0) and live[5]:
+        n_streams = len(self._state_streams)  # live[]: the state streams, markers, /clock
+        if clock is not None and (force or k % self._n_clock == 0) and live[n_streams + 1]:
             self._send(clock, self._msgs.clock(self.stamp_ns(k)))
         publish_state = force or k % self._n_pub == 0
         publish_markers = self._opts.publish_markers and (force or k % self._n_markers == 0)
@@ -411,7 +423,7 @@ class SimNode(Node):
                 if live[i]:
                     self._send(pub, build(sample))
             self._track(sample)
-        if publish_markers and live[4]:
+        if publish_markers and live[n_streams]:
             self._send(self._pub_markers, msgs.markers(sample))
 
     def _send(self, publisher: Any, msg: Any) -> None:

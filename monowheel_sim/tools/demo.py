@@ -2,9 +2,11 @@ r"""The closed-loop demo: sim_node + controller_node drive a scripted set-point 
 
 ``demo`` (or ``bash scripts/demo``) starts ``sim_node`` and ``controller_node`` as child
 processes, drives the speed set-point profile on ``cmd_vel``, records every topic of the loop
-into a rosbag2 bag (MCAP) with the ``rosbags`` library, then reads the bag back and writes a
-figure (``demo.png``) and a summary table (printed, and ``summary.txt``) into a fresh run
-directory, whose path it prints. Headless; the sim runs faster than real time.
+into a rosbag2 bag (MCAP) with the ``record`` tool's recorder
+(:class:`~monowheel_sim.tools.record.BagRecorder`), then reads the bag back
+(:func:`~monowheel_sim.tools.plot.read_bag`) and writes a figure (``demo.png``,
+:func:`~monowheel_sim.tools.plot.plot_run`) and a summary table (printed, and ``summary.txt``)
+into a fresh run directory, whose path it prints. Headless; the sim runs faster than real time.
 
 The default profile pulls away, cruises at 8 and 15 m/s, runs towards top speed and then
 asks for a hard stop (set-point 0) that, without the controller's supervisor, would loop the
@@ -31,7 +33,6 @@ import time
 from typing import Any
 
 import numpy as np
-import numpy.typing as npt
 
 from ..config import load_vehicle
 from ..controller_options import (
@@ -39,8 +40,11 @@ from ..controller_options import (
     check_controller_options,
     render_controller_file,
 )
-from ..model import MonowheelParams, ParameterError, limit_couples, top_speed
+from ..model import MonowheelParams, ParameterError, top_speed
 from ..sim_options import SIM_OPTION_NAMES
+from .plot import RunData as DemoData
+from .plot import plot_run, read_bag
+from .record import BagRecorder
 
 __all__ = ['DEFAULT_PROFILE', 'TOPICS', 'DemoData', 'main', 'parse_profile', 'read_bag']
 
@@ -49,6 +53,7 @@ ROOT = Path(__file__).resolve().parents[2]
 DEFAULT_PROFILE = '0:0, 1:8, 10:15, 19:30, 34:0'
 DEFAULT_DURATION = 52.0
 #: Recorded topics and their types (markers, RViz only, are left out; /clock is the time base).
+#: The recorder takes each topic's type from its publishers; the types here document the bag.
 TOPICS: dict[str, str] = {
     '/cmd_vel': 'geometry_msgs/msg/Twist',
     '/cmd_torque': 'std_msgs/msg/Float64',
@@ -165,8 +170,6 @@ def _run_ros(cfg: RunConfig, params: MonowheelParams, env: dict[str, str]) -> di
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from rclpy.signals import SignalHandlerOptions
-    from rosbags.rosbag2 import StoragePlugin, Writer
-    from rosbags.typesys import Stores, get_typestore
     from rosgraph_msgs.msg import Clock
     from std_srvs.srv import SetBool, Trigger
 
@@ -184,22 +187,18 @@ def _run_ros(cfg: RunConfig, params: MonowheelParams, env: dict[str, str]) -> di
                                     '--ros-args', '--params-file', str(controller_file)],
                 env, log_dir)
     children = [sim, ctl]
-    typestore = get_typestore(Stores.ROS2_KILTED)
     context = rclpy.Context()
     rclpy.init(context=context, domain_id=int(env['ROS_DOMAIN_ID']),
                signal_handler_options=SignalHandlerOptions.NO)
     node = rclpy.create_node('demo', context=context)
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(node)
-    bag_path = cfg.run_dir / 'bag'
-    writer = Writer(bag_path, version=9, storage_plugin=StoragePlugin.MCAP)
     facts: dict[str, Any] = {}
-    state: dict[str, Any] = {'sim_time': None, 't0': None, 'next_setpoint': 0.0,
-                             'messages': 0}
+    state: dict[str, Any] = {'sim_time': None, 't0': None, 'next_setpoint': 0.0}
+    recorder = BagRecorder(node, cfg.run_dir / 'bag', topics=list(TOPICS), clock='sim',
+                           log=lambda _text: None)
+    recorder.enabled = False  # from the start of the profile on
     try:
-        writer.open()
-        connections = {topic: writer.add_connection(topic, msgtype, typestore=typestore)
-                       for topic, msgtype in TOPICS.items()}
 
         def spin(condition: Any, what: str, timeout: float) -> None:
             end = time.monotonic() + timeout
@@ -216,13 +215,6 @@ def _run_ros(cfg: RunConfig, params: MonowheelParams, env: dict[str, str]) -> di
 
         pub = node.create_publisher(Twist, 'cmd_vel', 10)
 
-        def record(data: bytes, topic: str) -> None:
-            now = state['sim_time']
-            if state['t0'] is None or now is None:
-                return
-            writer.write(connections[topic], now, data)
-            state['messages'] += 1
-
         def on_clock(msg: Clock) -> None:
             now = msg.clock.sec * 1_000_000_000 + msg.clock.nanosec
             state['sim_time'] = now
@@ -238,12 +230,6 @@ def _run_ros(cfg: RunConfig, params: MonowheelParams, env: dict[str, str]) -> di
 
         clock_qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
         node.create_subscription(Clock, '/clock', on_clock, clock_qos)
-        for topic, msgtype in TOPICS.items():
-            module, _, name = msgtype.rpartition('/')
-            cls = getattr(__import__(module.replace('/', '.'), fromlist=[name]), name)
-            qos = clock_qos if topic == '/clock' else QoSProfile(depth=1000)
-            node.create_subscription(cls, topic, lambda d, t=topic: record(d, t), qos,
-                                     raw=True)
 
         pause = node.create_client(SetBool, 'sim_node/pause')
         reset = node.create_client(Trigger, 'sim_node/reset')
@@ -259,10 +245,12 @@ def _run_ros(cfg: RunConfig, params: MonowheelParams, env: dict[str, str]) -> di
         call(pause, SetBool.Request(data=True))
         spin(lambda: (pub.get_subscription_count() > 0
                       and node.count_publishers('cmd_torque') > 0
-                      and node.count_subscribers('joint_states') >= 2),
+                      and node.count_subscribers('joint_states') >= 2
+                      and recorder.subscribed >= set(TOPICS)),
              'waiting for controller_node', START_TIMEOUT_S)
         call(reset, Trigger.Request())
         state['t0'] = state['sim_time']
+        recorder.enabled = True
         wall_start = time.monotonic()
         call(pause, SetBool.Request(data=False))
         end_ns = state['t0'] + round(cfg.duration * 1e9)
@@ -270,11 +258,11 @@ def _run_ros(cfg: RunConfig, params: MonowheelParams, env: dict[str, str]) -> di
              cfg.wall_timeout)
         facts['wall_time_s'] = time.monotonic() - wall_start
         facts['t0_ns'] = state['t0']
-        facts['messages'] = state['messages']
     finally:
         statuses = {child.name: child.stop() for child in reversed(children)}
         facts['exit_status'] = statuses
-        writer.close()
+        recorder.close()
+        facts['messages'] = sum(recorder.counts.values())
         executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown(context=context)
@@ -282,86 +270,6 @@ def _run_ros(cfg: RunConfig, params: MonowheelParams, env: dict[str, str]) -> di
 
 
 # ---------------------------------------------------------------------------- the bag
-
-
-@dataclass(frozen=True)
-class DemoData:
-    """The run, read back from the bag: arrays over time [s] since the profile started.
-
-    ``state`` rows are (theta1, theta2, theta1', theta2') [rad, rad/s] from joint_states;
-    commands are zero-order held onto the state times; ``slip_margin`` = |Fx| / (mu Fy) from
-    contact_wrench; ``diagnostics`` holds the last key/values of each status name.
-    """
-
-    t: npt.NDArray[np.float64]
-    state: npt.NDArray[np.float64]
-    speed: npt.NDArray[np.float64]
-    x: npt.NDArray[np.float64]
-    setpoint: npt.NDArray[np.float64]
-    engine_torque: npt.NDArray[np.float64]
-    brake_torque: npt.NDArray[np.float64]
-    slip_t: npt.NDArray[np.float64]
-    slip_margin: npt.NDArray[np.float64]
-    counts: dict[str, int]
-    diagnostics: dict[str, dict[str, str]]
-
-
-def _held(times: list[float], values: list[float], at: npt.NDArray[np.float64]
-          ) -> npt.NDArray[np.float64]:
-    if not times:
-        return np.zeros_like(at)
-    idx = np.searchsorted(np.array(times), at, side='right') - 1
-    out = np.array(values)[np.clip(idx, 0, None)]
-    out[idx < 0] = 0.0
-    return out
-
-
-def read_bag(path: Path, params: MonowheelParams, t0_ns: int = 0) -> DemoData:
-    """Read a demo bag back (decoded with the rosbags typestore) into :class:`DemoData`."""
-    from rosbags.rosbag2 import Reader
-    from rosbags.typesys import Stores, get_typestore
-
-    typestore = get_typestore(Stores.ROS2_KILTED)
-    series: dict[str, list[Any]] = {topic: [] for topic in TOPICS}
-    diagnostics: dict[str, dict[str, str]] = {}
-    with Reader(path) as reader:
-        for conn, stamp, raw in reader.messages():
-            msg = typestore.deserialize_cdr(raw, conn.msgtype)
-            t = (stamp - t0_ns) * 1e-9
-            if conn.topic == '/diagnostics':
-                for status in msg.status:
-                    diagnostics[status.name] = {kv.key: kv.value for kv in status.values}
-            series[conn.topic].append((t, msg))
-    joints = series['/joint_states']
-    if not joints:
-        msg_text = f'{path}: no joint_states in the bag'
-        raise ValueError(msg_text)
-    t = np.array([s for s, _ in joints])
-    rows = []
-    for _, m in joints:
-        i, j = m.name.index('frame_joint'), m.name.index('wheel_joint')
-        rows.append((m.position[i], m.position[j], m.velocity[i], m.velocity[j]))
-    state = np.array(rows)
-
-    def times_values(topic: str, get: Any) -> tuple[list[float], list[float]]:
-        return [s for s, _ in series[topic]], [get(m) for _, m in series[topic]]
-
-    setpoint = _held(*times_values('/cmd_vel', lambda m: m.linear.x), t)
-    ce = _held(*times_values('/cmd_torque', lambda m: m.data), t)
-    cb = _held(*times_values('/cmd_brake', lambda m: m.data), t)
-    # The couples the sim applied: the commands through the actuator limits at each state.
-    ne = params.engine_ratio
-    applied = [limit_couples(params, float(a), float(b), ne * (row[3] - row[2]))
-               for a, b, row in zip(ce, cb, state, strict=True)]
-    wrench = series['/contact_wrench']
-    mu = params.friction_coefficient
-    slip_t = np.array([s for s, _ in wrench])
-    slip = np.array([abs(m.wrench.force.x) / (mu * m.wrench.force.z) if m.wrench.force.z > 0
-                     else math.inf for _, m in wrench])
-    return DemoData(t, state, params.wheel_radius * state[:, 3],
-                    params.wheel_radius * state[:, 1], setpoint,
-                    np.array([a for a, _ in applied]), np.array([b for _, b in applied]),
-                    slip_t, slip, {topic: len(v) for topic, v in series.items()}, diagnostics)
 
 
 # ---------------------------------------------------------------------------- results
@@ -401,46 +309,6 @@ def format_table(rows: Sequence[tuple[str, str]]) -> str:
     """Two-column plain-text table."""
     width = max(len(k) for k, _ in rows)
     return '\n'.join(f'{k:<{width}}  {v}' for k, v in rows)
-
-
-def plot(data: DemoData, params: MonowheelParams, max_frame_angle: float, path: Path,
-         title: str) -> None:
-    """Write the four-panel figure: speed, frame angle, couples, slip margin."""
-    import matplotlib
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(4, 1, figsize=(9, 10), sharex=True, constrained_layout=True)
-    ax = axes[0]
-    ax.plot(data.t, data.setpoint, color='0.5', ls='--', label='set-point (cmd_vel)')
-    ax.plot(data.t, data.speed, color='C0', label='speed')
-    ax.set_ylabel('speed [m/s]')
-    ax.legend(loc='upper left')
-    ax.set_title(title)
-    ax = axes[1]
-    limit = math.degrees(max_frame_angle)
-    ax.plot(data.t, np.degrees(data.state[:, 0]), color='C1', label='frame angle theta1')
-    for sign in (1, -1):
-        ax.axhline(sign * limit, color='C3', ls=':', label='max_frame_angle' if sign > 0
-                   else None)
-    ax.set_ylabel('frame angle [deg]\n(< 0: tilted forward)')
-    ax.legend(loc='upper left')
-    ax = axes[2]
-    ax.plot(data.t, data.engine_torque, color='C2', label='engine Ce')
-    ax.set_ylabel('engine couple [N m]')
-    ax2 = ax.twinx()
-    ax2.plot(data.t, data.brake_torque, color='C4', label='brake Cb')
-    ax2.set_ylabel('brake couple [N m]')
-    lines = ax.get_lines() + ax2.get_lines()
-    ax.legend(lines, [str(ln.get_label()) for ln in lines], loc='upper left')
-    ax = axes[3]
-    ax.plot(data.slip_t, data.slip_margin, color='C5', label='|Fx| / (mu Fy)')
-    ax.axhline(1.0, color='C3', ls=':', label='tyre slips')
-    ax.set_ylabel('slip margin [1]')
-    ax.set_xlabel('time [s]')
-    ax.legend(loc='upper left')
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
 
 
 def _fresh_dir(base: Path) -> Path:
@@ -522,8 +390,9 @@ def main(argv: list[str] | None = None) -> int:
                                      f'{data.t[-1] / facts["wall_time_s"]:.2f}x real time'))
     rows.append(('bag', f'{run_dir / "bag"} ({facts["messages"]} messages, MCAP)'))
     figure = run_dir / 'demo.png'
-    plot(data, params, options.max_frame_angle, figure,
-         f'closed loop, supervisor {"on" if cfg.supervisor else "OFF"}: {args.profile}')
+    plot_run(data, figure, f'{args.params.stem}, closed loop, supervisor '
+             f'{"on" if cfg.supervisor else "OFF"}: {args.profile}',
+             max_frame_angle=options.max_frame_angle)
     rows.append(('figure', str(figure)))
     table = format_table(rows)
     (run_dir / 'summary.txt').write_text(table + '\n', encoding='utf-8')

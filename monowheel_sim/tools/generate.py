@@ -3,9 +3,10 @@
 ``python -m monowheel_sim.tools.generate`` rewrites ``config/monowheel.yaml``, the parameter
 table in ``docs/model.md`` from :data:`monowheel_sim.model.params.PARAMETER_SPECS`, the node
 parameter table in ``docs/ros_interfaces.md`` from :data:`monowheel_sim.sim_options.SIM_OPTIONS`,
-and ``config/controller.yaml`` and the table in ``docs/control.md`` from
-:data:`monowheel_sim.controller_options.CONTROLLER_OPTIONS`; with ``--check`` it only reports
-whether they are up to date (the test suite runs that).
+``config/controller.yaml`` and the table in ``docs/control.md`` from
+:data:`monowheel_sim.controller_options.CONTROLLER_OPTIONS`, and ``urdf/monowheel.urdf`` (the
+default vehicle's robot description, :func:`monowheel_sim.description.render_urdf`); with
+``--check`` it only reports whether they are up to date (the test suite runs that).
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ import sys
 
 from ..config import render_parameter_file
 from ..controller_options import CONTROLLER_OPTIONS, render_controller_file
+from ..description import render_urdf
 from ..model.params import PARAMETER_SPECS
 from ..sim_options import SIM_OPTIONS, SimOption
 
@@ -33,6 +35,7 @@ CONTROL_DOC = ROOT / 'docs' / 'control.md'
 CONTROL_BEGIN = ('<!-- BEGIN CONTROLLER PARAMETER TABLE (generated: python -m '
                  'monowheel_sim.tools.generate) -->')
 CONTROL_END = '<!-- END CONTROLLER PARAMETER TABLE -->'
+URDF = ROOT / 'urdf' / 'monowheel.urdf'
 
 
 def parameter_table() -> str:
@@ -93,7 +96,8 @@ def main(argv: list[str] | None = None) -> int:
         MODEL_DOC.read_text(encoding='utf-8')), INTERFACES_DOC: render_interfaces_doc(
         INTERFACES_DOC.read_text(encoding='utf-8')),
         CONTROLLER_CONFIG: render_controller_file(),
-        CONTROL_DOC: render_control_doc(CONTROL_DOC.read_text(encoding='utf-8'))}
+        CONTROL_DOC: render_control_doc(CONTROL_DOC.read_text(encoding='utf-8')),
+        URDF: render_urdf()}
     stale = [path for path, text in wanted.items()
              if not path.exists() or path.read_text(encoding='utf-8') != text]
     if args.check:
@@ -102,6 +106,7 @@ def main(argv: list[str] | None = None) -> int:
                   file=sys.stderr)
         return 1 if stale else 0
     for path in stale:
+        path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(wanted[path], encoding='utf-8')
         print(f'wrote {path}')
     return 0

@@ -1,0 +1,132 @@
+"""The robot description (URDF) of a vehicle, generated from its parameters.
+
+``urdf/monowheel.urdf`` is :func:`render_urdf` of the default vehicle, written by
+``python -m monowheel_sim.tools.generate`` (and checked to be current by the test suite), so
+its masses, inertias and sizes cannot drift from :data:`monowheel_sim.model.PARAMETER_SPECS`.
+This module does not import ROS.
+
+Frames and joints (as ``sim_node`` publishes them, see ``docs/ros_interfaces.md``):
+
+* ``base_link``: the wheel centre O, x forward, z up, not rotating (``odom`` -> ``base_link``
+  is the odometry / ``/tf``). It carries no inertia (KDL, and so robot_state_publisher, warn
+  about a root link with one).
+* ``wheel_joint`` (continuous, axis +y, parent ``base_link``, child ``wheel``): theta2;
+  positive rolls the vehicle forward (+x). ``wheel``: mass ``wheel_mass``, ``iyy`` =
+  ``wheel_inertia`` about the axle; ``ixx`` = ``izz`` = half of it (a thin ring or disc).
+* ``frame_joint`` (continuous, axis +y, parent ``base_link``, child ``frame``): theta1.
+  ``frame``: mass ``body_mass`` at its CoG G1 = rho1 (cos alpha, 0, -sin alpha) in the frame's
+  axes, so that G1 = O + rho1 (cos(alpha + theta1), 0, -sin(alpha + theta1)) as in the model;
+  ``iyy`` = ``body_inertia`` about G1, and ``ixx`` = ``izz`` = the same (the planar model
+  defines only ``iyy``; equal moments are a valid inertia tensor).
+
+The pinion and engine rotors (``pinion_inertia``, ``engine_inertia``) have no joint state and
+no mass parameter, so they are not links; their inertia is part of the model only. Visuals
+are primitives: the tyre (a cylinder of radius R about y), two spokes that show its rotation,
+the frame arm from O to G1 and a box for the engine and rider at G1.
+"""
+
+from __future__ import annotations
+
+import math
+from xml.sax.saxutils import quoteattr
+
+from .model import MonowheelParams
+
+__all__ = ['FRAME_LINK', 'JOINT_AXIS', 'ROOT_LINK', 'TYRE_WIDTH', 'WHEEL_LINK', 'render_urdf']
+
+ROOT_LINK = 'base_link'
+WHEEL_LINK = 'wheel'
+FRAME_LINK = 'frame'
+#: Axis of both joints in ``base_link``: positive rotation about +y rolls forward.
+JOINT_AXIS = (0.0, 1.0, 0.0)
+#: Width of the tyre's visual cylinder [m] (visual only: the planar model has no width).
+TYRE_WIDTH = 0.2
+_HALF_PI = 0.5 * math.pi
+
+
+def _num(x: float) -> str:
+    """Return ``x`` with 12 significant digits, rounding noise below 1e-12 as 0."""
+    return '0' if abs(x) < 1e-12 else f'{float(x):.12g}'
+
+
+def _xyz(*values: float) -> str:
+    return ' '.join(_num(v) for v in values)
+
+
+def _inertial(mass: float, xyz: tuple[float, float, float], ixx: float, iyy: float,
+              izz: float) -> list[str]:
+    return [
+        '    <inertial>',
+        f'      <origin xyz="{_xyz(*xyz)}" rpy="0 0 0"/>',
+        f'      <mass value="{_num(mass)}"/>',
+        f'      <inertia ixx="{_num(ixx)}" ixy="0" ixz="0" iyy="{_num(iyy)}" iyz="0" '
+        f'izz="{_num(izz)}"/>',
+        '    </inertial>',
+    ]
+
+
+def _visual(name: str, xyz: tuple[float, float, float], rpy: tuple[float, float, float],
+            geometry: str, material: str) -> list[str]:
+    return [
+        f'    <visual name={quoteattr(name)}>',
+        f'      <origin xyz="{_xyz(*xyz)}" rpy="{_xyz(*rpy)}"/>',
+        f'      <geometry>{geometry}</geometry>',
+        f'      <material name={quoteattr(material)}/>',
+        '    </visual>',
+    ]
+
+
+def _joint(name: str, child: str) -> list[str]:
+    return [
+        f'  <joint name={quoteattr(name)} type="continuous">',
+        f'    <parent link="{ROOT_LINK}"/>',
+        f'    <child link={quoteattr(child)}/>',
+        '    <origin xyz="0 0 0" rpy="0 0 0"/>',
+        f'    <axis xyz="{_xyz(*JOINT_AXIS)}"/>',
+        '  </joint>',
+    ]
+
+
+def render_urdf(params: MonowheelParams | None = None, *, name: str = 'monowheel') -> str:
+    """Return the URDF text of the vehicle ``params`` (default: the default vehicle)."""
+    p = MonowheelParams() if params is None else params
+    R = p.wheel_radius
+    rho1, alpha = p.body_cog_distance, p.body_cog_angle
+    g1 = (rho1 * math.cos(alpha), 0.0, -rho1 * math.sin(alpha))
+    arm_pitch = -math.atan2(g1[2], g1[0])  # rotation about y taking +x onto O -> G1
+    lines = [
+        '<?xml version="1.0"?>',
+        '<!-- Generated from monowheel_sim/model/params.py (the default vehicle) by',
+        '     python -m monowheel_sim.tools.generate; do not edit by hand.',
+        '     Joints, frames and signs: monowheel_sim/description.py, docs/ros_interfaces.md. -->',
+        f'<robot name={quoteattr(name)}>',
+        '  <material name="tyre"><color rgba="0.15 0.15 0.15 1"/></material>',
+        '  <material name="spoke"><color rgba="0.8 0.8 0.8 1"/></material>',
+        '  <material name="body"><color rgba="0.85 0.35 0.1 1"/></material>',
+        '',
+        '  <!-- The wheel centre O; x forward, z up; does not rotate. -->',
+        f'  <link name="{ROOT_LINK}"/>',
+        '',
+        f'  <link name="{WHEEL_LINK}">',
+        *_inertial(p.wheel_mass, (0.0, 0.0, 0.0), 0.5 * p.wheel_inertia, p.wheel_inertia,
+                   0.5 * p.wheel_inertia),
+        *_visual('tyre', (0.0, 0.0, 0.0), (_HALF_PI, 0.0, 0.0),
+                 f'<cylinder radius="{_num(R)}" length="{_num(TYRE_WIDTH)}"/>', 'tyre'),
+        *_visual('spoke_x', (0.0, 0.0, 0.0), (0.0, 0.0, 0.0),
+                 f'<box size="{_xyz(1.9 * R, 0.3 * TYRE_WIDTH, 0.04)}"/>', 'spoke'),
+        *_visual('spoke_z', (0.0, 0.0, 0.0), (0.0, 0.0, 0.0),
+                 f'<box size="{_xyz(0.04, 0.3 * TYRE_WIDTH, 1.9 * R)}"/>', 'spoke'),
+        '  </link>',
+        *_joint('wheel_joint', WHEEL_LINK),
+        '',
+        f'  <link name="{FRAME_LINK}">',
+        *_inertial(p.body_mass, g1, p.body_inertia, p.body_inertia, p.body_inertia),
+        *_visual('arm', (0.5 * g1[0], 0.0, 0.5 * g1[2]), (0.0, arm_pitch, 0.0),
+                 f'<box size="{_xyz(max(rho1, 0.01), 0.05, 0.05)}"/>', 'body'),
+        *_visual('body', g1, (0.0, 0.0, 0.0),
+                 f'<box size="{_xyz(0.4 * R, 0.5 * TYRE_WIDTH, 0.4 * R)}"/>', 'body'),
+        '  </link>',
+        *_joint('frame_joint', FRAME_LINK),
+        '</robot>',
+    ]
+    return '\n'.join(lines) + '\n'

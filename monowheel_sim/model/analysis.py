@@ -1,0 +1,108 @@
+"""Design-study analyses: limits found by simulation, friction limits, lift-off.
+
+The closed forms live in :mod:`.steady_state`; the limits here that need the dynamics (a step
+input overshoots, a locked brake carries the frame round) are found by simulating many
+candidates at once with the batch integrator and refining the bracket.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+import math
+
+import numpy as np
+import numpy.typing as npt
+
+from .batch import BatchModel, simulate_batch
+from .dynamics import MonowheelModel
+from .params import MonowheelParams
+
+__all__ = ['FrictionLimits', 'brake_loop_speed', 'friction_limits', 'step_overturn_limit']
+
+
+def _threshold(overturns: Callable[[npt.NDArray[np.float64]], npt.NDArray[np.bool_]],
+               lo: float, hi: float, *, points: int = 12, rounds: int = 3) -> float:
+    """Smallest value in [lo, hi] for which ``overturns`` is true, by refined grids.
+
+    ``overturns`` evaluates a whole grid at once (one batch simulation per round). Returns
+    ``math.inf`` if even ``hi`` does not overturn; the result is resolved to
+    (hi - lo) / (points - 1) ** rounds.
+    """
+    for _ in range(rounds):
+        grid = np.linspace(lo, hi, points)
+        over = overturns(grid)
+        if not over.any():
+            return math.inf
+        first = int(np.argmax(over))
+        if first == 0:
+            return float(grid[0])
+        lo, hi = float(grid[first - 1]), float(grid[first])
+    return hi
+
+
+def step_overturn_limit(params: MonowheelParams, *, duration: float = 3.0,
+                        dt: float = 2e-3, rounds: int = 3) -> float:
+    """Smallest engine couple step [N m] from rest that swings the frame past horizontal.
+
+    The vehicle starts at rest with the frame hanging; the couple is applied at t = 0 and held
+    (actuator limits apply); resolved to max_engine_torque / 11 ** rounds. A step overshoots
+    the quasi-static tilt, so this limit is lower than
+    :func:`~monowheel_sim.model.overturn_limit`.
+    """
+    def overturns(ce: npt.NDArray[np.float64]) -> npt.NDArray[np.bool_]:
+        batch = BatchModel([params] * ce.size)
+        run = simulate_batch(batch, duration, dt=dt, engine_torque=ce, every=5)
+        return np.min(run.state[:, :, 0], axis=0) < -math.pi / 2
+
+    return _threshold(overturns, 0.0, params.max_engine_torque, rounds=rounds)
+
+
+def brake_loop_speed(params: MonowheelParams, *, brake_torque: float | None = None,
+                     duration: float = 4.0, dt: float = 2e-3, max_speed: float = 30.0,
+                     rounds: int = 3) -> float:
+    """Lowest speed [m/s] from which a brake couple (default: the largest) loops the rider.
+
+    The vehicle rolls at the speed with the frame hanging; the brake is applied at t = 0 and
+    held; "loops" means the frame swings backward past horizontal.
+    """
+    cb = params.max_brake_torque if brake_torque is None else brake_torque
+
+    def overturns(speed: npt.NDArray[np.float64]) -> npt.NDArray[np.bool_]:
+        batch = BatchModel([params] * speed.size)
+        x0 = np.zeros((speed.size, 4))
+        x0[:, 3] = speed / params.wheel_radius
+        run = simulate_batch(batch, duration, dt=dt, brake_torque=cb, initial_state=x0,
+                             every=5)
+        return np.max(run.state[:, :, 0], axis=0) > math.pi / 2
+
+    return _threshold(overturns, 0.0, max_speed, rounds=rounds)
+
+
+@dataclass(frozen=True)
+class FrictionLimits:
+    """Where the no-slip and wheel-on-ground assumptions fail (full model, quasi-static).
+
+    ``wheel_couple`` [N m]: the largest drive or brake couple between frame and wheel before
+    the tyre slides (|Fx| = mu * Fy with the frame quasi-static, Fy = M g); ``engine_torque``
+    is its engine share. ``lift_off_rate`` [rad/s]: the frame rate at which, with the CoG at
+    the top of a loop, the wheel leaves the ground (Fy = M g - M1 rho1 theta1'^2 <= 0).
+    """
+
+    wheel_couple: float
+    engine_torque: float
+    lift_off_rate: float
+
+
+def friction_limits(params: MonowheelParams) -> FrictionLimits:
+    """Quasi-static friction limit and lift-off frame rate (see :class:`FrictionLimits`).
+
+    With the frame quasi-static, theta2'' = tau / m22 and the horizontal momentum gives
+    Fx = M R theta2''; the tyre holds while M R tau / m22 <= mu M g, i.e.
+    tau <= mu g m22 / R.
+    """
+    m22 = MonowheelModel(params)._m22
+    tau = params.friction_coefficient * params.gravity * m22 / params.wheel_radius
+    lift = math.sqrt(params.total_mass * params.gravity
+                     / (params.body_mass * params.body_cog_distance))
+    return FrictionLimits(tau, tau / params.engine_ratio, lift)

@@ -1,0 +1,298 @@
+r"""Plot a run: a rosbag2 bag (``record``, ``demo``, ``ros2 bag record``) or a ``simulate`` CSV.
+
+Example::
+
+    plot runs/bag1 --params config/monowheel.yaml          # writes runs/bag1.png
+    plot run.csv --out run.png
+
+One PNG with five panels over time: speed (and the ``cmd_vel`` set-point if recorded), frame
+angle, engine and brake couples, contact forces with the slip margin |Fx|/(mu Fy), and energy
+(the vehicle's mechanical energy and the work the engine delivered). From a bag the state comes
+from ``joint_states``, the forces from ``contact_wrench`` and the couples from ``cmd_torque`` /
+``cmd_brake`` held and passed through the vehicle's actuator limits, as the sim applies them;
+the vehicle (``--params``, default: the built-in one) gives mu, R and the energy.
+"""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Sequence
+import csv
+from dataclasses import dataclass, field
+import math
+from pathlib import Path
+import sys
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from ..config import load_vehicle
+from ..controller_options import CONTROLLER_OPTION_NAMES
+from ..model import MonowheelModel, MonowheelParams, ParameterError, limit_couples
+from ..sim_options import SIM_OPTION_NAMES
+from .bagio import BagError, decoder, read_messages
+
+__all__ = ['RunData', 'main', 'plot_run', 'read_bag', 'read_csv']
+
+Array = npt.NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class RunData:
+    """A run as arrays over time [s] (since ``t0``).
+
+    ``state`` rows are (theta1, theta2, theta1', theta2') [rad, rad/s]; ``engine_torque`` /
+    ``brake_torque`` [N m] the couples applied over the step ending at each sample;
+    ``fx``/``fy`` [N] and ``slip_margin`` [1] on their own times ``force_t``; ``energy`` [J]
+    the mechanical energy, ``work`` [J] the engine's work since the start; ``setpoint`` [m/s]
+    NaN where none was recorded; ``diagnostics`` the last key/values of each status name.
+    """
+
+    t: Array
+    state: Array
+    speed: Array
+    x: Array
+    setpoint: Array
+    engine_torque: Array
+    brake_torque: Array
+    force_t: Array
+    fx: Array
+    fy: Array
+    slip_margin: Array
+    energy: Array
+    work: Array
+    counts: dict[str, int] = field(default_factory=dict)
+    diagnostics: dict[str, dict[str, str]] = field(default_factory=dict)
+
+    @property
+    def slip_t(self) -> Array:
+        """Times of ``slip_margin`` (= ``force_t``)."""
+        return self.force_t
+
+
+def _held(times: list[float], values: list[float], at: Array) -> Array:
+    """Zero-order hold of (times, values) onto ``at`` (0 before the first value)."""
+    if not times:
+        return np.zeros_like(at)
+    idx = np.searchsorted(np.array(times), at, side='right') - 1
+    out = np.array(values, dtype=float)[np.clip(idx, 0, None)]
+    out[idx < 0] = 0.0
+    return out
+
+
+def _energy_and_work(model: MonowheelModel, t: Array, state: Array, ce: Array, cb: Array
+                     ) -> tuple[Array, Array]:
+    energy = np.array([model.energy(tuple(row)) for row in state])
+    power = np.array([model.evaluate(tuple(row), float(a), float(b)).engine_power
+                      for row, a, b in zip(state, ce, cb, strict=True)])
+    work = np.concatenate([[0.0], np.cumsum(0.5 * np.diff(t) * (power[1:] + power[:-1]))])
+    return energy, work
+
+
+def read_bag(path: Path, params: MonowheelParams, t0_ns: int | None = None) -> RunData:
+    """Read a bag (any layout :mod:`.bagio` reads) into :class:`RunData`.
+
+    Times are bag stamps minus ``t0_ns`` (default: the first message's stamp). Topics are
+    matched by their last name component, so a namespaced bag (``/mw1/joint_states``) works.
+    """
+    messages = read_messages(path)
+    decode = decoder(messages)
+    if t0_ns is None:
+        t0_ns = messages[0].timestamp if messages else 0
+    series: dict[str, list[tuple[float, Any]]] = {}
+    counts: dict[str, int] = {}
+    diagnostics: dict[str, dict[str, str]] = {}
+    wanted = {'joint_states', 'cmd_vel', 'cmd_torque', 'cmd_brake', 'contact_wrench',
+              'diagnostics'}
+    for m in messages:
+        counts[m.topic] = counts.get(m.topic, 0) + 1
+        name = m.topic.rsplit('/', 1)[-1]
+        if name not in wanted:
+            continue
+        msg = decode(m)
+        if name == 'diagnostics':
+            for status in msg.status:
+                diagnostics[status.name] = {kv.key: kv.value for kv in status.values}
+        series.setdefault(name, []).append(((m.timestamp - t0_ns) * 1e-9, msg))
+    joints = series.get('joint_states', [])
+    if not joints:
+        msg_text = f'{path}: no joint_states in the bag'
+        raise BagError(msg_text)
+    t = np.array([s for s, _ in joints])
+    rows = []
+    for _, m in joints:
+        i, j = list(m.name).index('frame_joint'), list(m.name).index('wheel_joint')
+        rows.append((m.position[i], m.position[j], m.velocity[i], m.velocity[j]))
+    state = np.array(rows, dtype=float)
+
+    def held(name: str, get: Any) -> Array:
+        items = series.get(name, [])
+        return _held([s for s, _ in items], [get(m) for _, m in items], t)
+
+    if series.get('cmd_vel'):
+        setpoint = held('cmd_vel', lambda m: (m.twist if hasattr(m, 'twist') else m).linear.x)
+    else:
+        setpoint = np.full_like(t, math.nan)
+    ce = held('cmd_torque', lambda m: m.data)
+    cb = held('cmd_brake', lambda m: m.data)
+    # The couples the sim applied: the commands through the actuator limits at each state.
+    ne = params.engine_ratio
+    applied = [limit_couples(params, float(a), float(b), ne * (row[3] - row[2]))
+               for a, b, row in zip(ce, cb, state, strict=True)]
+    ce = np.array([a for a, _ in applied], dtype=float)
+    cb = np.array([b for _, b in applied], dtype=float)
+    wrench = series.get('contact_wrench', [])
+    force_t = np.array([s for s, _ in wrench], dtype=float)
+    fx = np.array([m.wrench.force.x for _, m in wrench], dtype=float)
+    fy = np.array([m.wrench.force.z for _, m in wrench], dtype=float)
+    mu = params.friction_coefficient
+    with np.errstate(divide='ignore', invalid='ignore'):
+        slip = np.where(fy > 0.0, np.abs(fx) / (mu * fy), math.inf)
+    energy, work = _energy_and_work(MonowheelModel(params), t, state, ce, cb)
+    r = params.wheel_radius
+    return RunData(t, state, r * state[:, 3], r * state[:, 1], setpoint, ce, cb, force_t, fx,
+                   fy, slip, energy, work, counts, diagnostics)
+
+
+def read_csv(path: Path) -> RunData:
+    """Read the offline CSV of ``simulate`` (columns ``simulate.COLUMNS``)."""
+    from .simulate import COLUMNS
+
+    try:
+        with path.open(encoding='utf-8') as f:
+            reader = csv.reader(f)
+            header = next(reader, None)
+            if header is None or any(c not in header for c in COLUMNS):
+                msg = f'{path}: not a simulate CSV (expected the columns {", ".join(COLUMNS)})'
+                raise BagError(msg)
+            data = np.array([[float(v) for v in row] for row in reader if row], dtype=float)
+    except (OSError, UnicodeDecodeError) as exc:
+        msg = f'{path}: cannot read ({exc})'
+        raise BagError(msg) from None
+    except ValueError as exc:
+        if isinstance(exc, BagError):
+            raise
+        msg = f'{path}: non-numeric value in the CSV ({exc})'
+        raise BagError(msg) from None
+    if data.size == 0:
+        msg = f'{path}: the CSV has no rows'
+        raise BagError(msg)
+    col = {name: data[:, header.index(name)] for name in COLUMNS}
+    t = col['time']
+    state = np.column_stack([col['theta1'], col['theta2'], col['theta1_dot'],
+                             col['theta2_dot']])
+    return RunData(t, state, col['speed'], col['x'], np.full_like(t, math.nan),
+                   col['engine_torque'], col['brake_torque'], t, col['fx'], col['fy'],
+                   col['slip_margin'], col['energy'], col['work'], {'csv rows': len(t)})
+
+
+def plot_run(data: RunData, path: Path, title: str, *,
+             max_frame_angle: float | None = None) -> None:
+    """Write the five-panel figure (speed, frame angle, couples, forces, energy) to ``path``."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(5, 1, figsize=(9, 12.5), sharex=True, constrained_layout=True)
+    ax = axes[0]
+    if np.any(np.isfinite(data.setpoint)):
+        ax.plot(data.t, data.setpoint, color='0.5', ls='--', label='set-point (cmd_vel)')
+    ax.plot(data.t, data.speed, color='C0', label='speed R*theta2\'')
+    ax.set_ylabel('speed [m/s]')
+    ax.legend(loc='upper left')
+    ax.set_title(title)
+
+    ax = axes[1]
+    ax.plot(data.t, np.degrees(data.state[:, 0]), color='C1', label='frame angle theta1')
+    if max_frame_angle is not None:
+        limit = math.degrees(max_frame_angle)
+        for sign in (1, -1):
+            ax.axhline(sign * limit, color='C3', ls=':',
+                       label='max_frame_angle' if sign > 0 else None)
+    ax.set_ylabel('frame angle [deg]\n(< 0: tilted forward)')
+    ax.legend(loc='upper left')
+
+    ax = axes[2]
+    ax.plot(data.t, data.engine_torque, color='C2', label='engine Ce')
+    ax.set_ylabel('engine couple [N m]')
+    ax2 = ax.twinx()
+    ax2.plot(data.t, data.brake_torque, color='C4', label='brake Cb')
+    ax2.set_ylabel('brake couple [N m]')
+    lines = ax.get_lines() + ax2.get_lines()
+    ax.legend(lines, [str(ln.get_label()) for ln in lines], loc='upper left')
+
+    ax = axes[3]
+    ax.plot(data.force_t, data.fx, color='C0', label='tangential Fx')
+    ax.plot(data.force_t, data.fy, color='C1', label='normal Fy')
+    ax.set_ylabel('contact force [N]')
+    ax2 = ax.twinx()
+    slip = np.where(np.isfinite(data.slip_margin), data.slip_margin, np.nan)
+    ax2.plot(data.force_t, slip, color='C5', label='slip margin |Fx|/(mu Fy)')
+    ax2.axhline(1.0, color='C3', ls=':', label='tyre slips')
+    ax2.set_ylabel('slip margin [1]')
+    ax2.set_ylim(bottom=0.0)
+    lines = ax.get_lines() + ax2.get_lines()
+    ax.legend(lines, [str(ln.get_label()) for ln in lines], loc='upper left')
+
+    ax = axes[4]
+    ax.plot(data.t, data.energy / 1e3, color='C0', label='mechanical energy')
+    ax.plot(data.t, data.work / 1e3, color='C2', ls='--', label='engine work')
+    ax.set_ylabel('energy [kJ]')
+    ax.set_xlabel('time [s]')
+    ax.legend(loc='upper left')
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """Build the command-line interface."""
+    parser = argparse.ArgumentParser(
+        prog='plot', description=__doc__.split('\n\n')[0],
+        epilog=__doc__.split('\n\n', 1)[1], formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument('input', type=Path,
+                        help='bag directory, .mcap or .db3 file, or a simulate CSV (.csv)')
+    parser.add_argument('--params', type=Path, default=None,
+                        help='vehicle parameter file (ROS 2 YAML; default: the built-in '
+                             'vehicle); names the vehicle in the title')
+    parser.add_argument('--node-name', default='sim_node',
+                        help='node section to read in the parameter file (default: %(default)s)')
+    parser.add_argument('--out', '-o', type=Path, default=None,
+                        help='PNG to write (default: the input path with .png)')
+    parser.add_argument('--title', default=None, help='figure title (default: names the '
+                                                      'vehicle and the input)')
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the CLI; returns 0, or 2 for a bad input path, input or parameter file."""
+    args = build_parser().parse_args(argv)
+    try:
+        if args.params is not None:
+            params = load_vehicle(args.params, args.node_name,
+                                  other_keys=CONTROLLER_OPTION_NAMES + SIM_OPTION_NAMES)
+            vehicle = f'vehicle {args.params.stem}'
+        else:
+            params, vehicle = MonowheelParams(), 'default vehicle'
+        if not args.input.exists():
+            msg = f'{args.input}: no such file or directory'
+            raise BagError(msg)
+        if args.input.is_file() and args.input.suffix == '.csv':
+            data = read_csv(args.input)
+        else:
+            data = read_bag(args.input, params)
+    except (BagError, ParameterError, ValueError) as exc:
+        print(f'plot: error: {exc}', file=sys.stderr)
+        return 2
+    out = args.out or args.input.with_name(args.input.name + '.png' if args.input.is_dir()
+                                           else args.input.stem + '.png')
+    out.parent.mkdir(parents=True, exist_ok=True)
+    title = args.title or f'{vehicle}: {args.input.name}'
+    plot_run(data, out, title)
+    print(f'plot: {args.input} ({len(data.t)} samples, {data.t[-1] - data.t[0]:.1f} s) '
+          f'-> {out} ("{title}")')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

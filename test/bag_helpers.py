@@ -1,0 +1,88 @@
+"""Write small rosbag2 bags with ``rosbags`` (no ROS needed), in the layouts other tools use.
+
+``ros2 bag record`` on a full ROS install writes ``<dir>/metadata.yaml`` and
+``<dir>/<dir>_0.mcap`` (split files ``_1``, ...; or ``.db3``); the rosbags writer writes
+``<dir>/<dir>.mcap``. :func:`write_bag` produces either.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from rosbags.rosbag2 import StoragePlugin, Writer
+from rosbags.typesys import Stores, get_typestore
+import yaml
+
+TYPESTORE = get_typestore(Stores.ROS2_KILTED)
+SIM_TOPICS = {
+    '/joint_states': 'sensor_msgs/msg/JointState',
+    '/contact_wrench': 'geometry_msgs/msg/WrenchStamped',
+    '/cmd_torque': 'std_msgs/msg/Float64',
+    '/cmd_brake': 'std_msgs/msg/Float64',
+}
+
+
+def _stamp(t_ns: int) -> Any:
+    time = TYPESTORE.types['builtin_interfaces/msg/Time']
+    return time(sec=t_ns // 1_000_000_000, nanosec=t_ns % 1_000_000_000)
+
+
+def sim_messages(n: int = 200, dt_ns: int = 10_000_000) -> Iterable[tuple[str, int, Any]]:
+    """(topic, stamp, message) of a made-up pull-away: n samples of each sim topic."""
+    t = TYPESTORE.types
+    header = t['std_msgs/msg/Header']
+    for k in range(n):
+        stamp = 5_000_000_000 + k * dt_ns
+        w2 = 0.05 * k
+        js = t['sensor_msgs/msg/JointState'](
+            header=header(stamp=_stamp(stamp), frame_id=''),
+            name=['frame_joint', 'wheel_joint'],
+            position=np.array([-0.1 * math.sin(0.1 * k), 0.01 * k * w2]),
+            velocity=np.array([0.0, w2]), effort=np.zeros(2))
+        vec = t['geometry_msgs/msg/Vector3']
+        wrench = t['geometry_msgs/msg/WrenchStamped'](
+            header=header(stamp=_stamp(stamp), frame_id='contact'),
+            wrench=t['geometry_msgs/msg/Wrench'](force=vec(x=20.0, y=0.0, z=1500.0),
+                                                 torque=vec(x=0.0, y=-1.0, z=0.0)))
+        yield '/joint_states', stamp, js
+        yield '/contact_wrench', stamp, wrench
+        if k % 10 == 0:
+            yield '/cmd_torque', stamp, t['std_msgs/msg/Float64'](data=2.0)
+            yield '/cmd_brake', stamp, t['std_msgs/msg/Float64'](data=0.0)
+
+
+def write_bag(path: Path, messages: Iterable[tuple[str, int, Any]], *,
+              topics: dict[str, str] | None = None, storage: str = 'mcap',
+              ros2_layout: bool = False, metadata: bool = True) -> Path:
+    """Write ``messages`` into a bag at ``path``; returns the storage file.
+
+    ``ros2_layout`` renames the file to ``<dir>_0.<ext>`` as ``ros2 bag record`` names it (and
+    fixes metadata.yaml); ``metadata=False`` deletes metadata.yaml afterwards.
+    """
+    topics = topics or SIM_TOPICS
+    plugin = StoragePlugin.MCAP if storage == 'mcap' else StoragePlugin.SQLITE3
+    with Writer(path, version=9, storage_plugin=plugin) as writer:
+        conns = {name: writer.add_connection(name, typ, typestore=TYPESTORE)
+                 for name, typ in topics.items()}
+        for topic, stamp, msg in messages:
+            writer.write(conns[topic], stamp, TYPESTORE.serialize_cdr(msg, topics[topic]))
+    ext = '.mcap' if storage == 'mcap' else '.db3'
+    file = path / f'{path.name}{ext}'
+    if ros2_layout:
+        new = path / f'{path.name}_0{ext}'
+        file.rename(new)
+        meta_path = path / 'metadata.yaml'
+        meta = yaml.safe_load(meta_path.read_text())
+        info = meta['rosbag2_bagfile_information']
+        info['relative_file_paths'] = [new.name]
+        info['files'][0]['path'] = new.name
+        info['ros_distro'] = 'jazzy'
+        meta_path.write_text(yaml.safe_dump(meta))
+        file = new
+    if not metadata:
+        (path / 'metadata.yaml').unlink()
+    return file

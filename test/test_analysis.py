@@ -1,0 +1,69 @@
+"""Limits found by simulation, friction limits, and the analyze report."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from monowheel_sim.model import MonowheelModel, MonowheelParams, overturn_limit, simulate
+from monowheel_sim.model.analysis import brake_loop_speed, friction_limits, step_overturn_limit
+from monowheel_sim.tools.analyze import main
+
+P = MonowheelParams()
+
+
+def test_step_limit_is_below_the_quasi_static_one_and_is_a_real_threshold():
+    step = step_overturn_limit(P, rounds=2)
+    assert 0.0 < step < overturn_limit(P).engine_torque
+    resolution = P.max_engine_torque / 11**2
+    model = MonowheelModel(P)
+    over = simulate(model, 3.0, dt=2e-3, engine_torque=step)
+    under = simulate(model, 3.0, dt=2e-3, engine_torque=step - resolution)
+    assert np.min(over.state[:, 0]) < -math.pi / 2
+    assert np.min(under.state[:, 0]) > -math.pi / 2
+
+
+def test_locked_brake_loops_the_rider_above_the_found_speed_only():
+    v = brake_loop_speed(P, rounds=2)
+    resolution = 30.0 / 11**2
+    model = MonowheelModel(P)
+    w = 1.0 / P.wheel_radius
+    over = simulate(model, 4.0, dt=2e-3, brake_torque=P.max_brake_torque,
+                    initial_state=(0.0, 0.0, 0.0, v * w))
+    under = simulate(model, 4.0, dt=2e-3, brake_torque=P.max_brake_torque,
+                     initial_state=(0.0, 0.0, 0.0, (v - resolution) * w))
+    assert np.max(over.state[:, 0]) > math.pi / 2
+    assert np.max(under.state[:, 0]) < math.pi / 2
+
+
+def test_friction_limit_holds_in_a_quasi_static_drive():
+    f = friction_limits(P)
+    # At a tenth of the friction limit, accelerating with the frame settled (and no losses,
+    # which the quasi-static formula leaves out), the slip margin |Fx| / (mu Fy) is a tenth.
+    model = MonowheelModel(dataclasses.replace(P, rolling_resistance_length=0.0,
+                                               air_drag_coefficient=0.0, bearing_damping=0.0))
+    tau = 0.1 * f.wheel_couple
+    frame = -math.asin(tau * (1 + (model._m12c - model._m12s) / model._m22)
+                       / P.pendulum_moment)
+    e = model.evaluate((frame, 0.0, 0.0, 1.0), tau / P.engine_ratio, 0.0)
+    assert abs(e.fx) / (P.friction_coefficient * e.fy) == pytest.approx(0.1, rel=0.05)
+    assert f.lift_off_rate == pytest.approx(math.sqrt(165 * 9.81 / (130 * 0.3)))
+
+
+def test_analyze_writes_a_report_with_figures(tmp_path, capsys):
+    out = tmp_path / 'report'
+    assert main(['--out', str(out), '--rounds', '1']) == 0
+    text = (out / 'report.md').read_text()
+    for needle in ('eq. (24)', 'top speed', 'Quasi-static', 'Step input', 'locked brake',
+                   'tyre slides', 'lifts off'):
+        assert needle in text
+    for png in ('cruise.png', 'overturn_map.png'):
+        assert (out / png).stat().st_size > 10_000
+
+
+def test_analyze_rejects_a_bad_sweep_parameter(tmp_path, capsys):
+    assert main(['--out', str(tmp_path), '--sweep', 'wheel_radius', 'nonsense']) == 2
+    assert 'nonsense: unknown vehicle parameter' in capsys.readouterr().err

@@ -1,0 +1,144 @@
+"""urdf/monowheel.urdf: the joints sim_node publishes, and the default vehicle's masses/inertias.
+
+The URDF is generated (``python -m monowheel_sim.tools.generate``, checked current by
+test_model_params / the generate --check test); these tests read the file itself and compare
+it with ``config/monowheel.yaml`` and the PARAMETER_SPECS defaults, so a stale or hand-edited
+file fails here too.
+"""
+
+import math
+from pathlib import Path
+import xml.etree.ElementTree as ET
+
+import pytest
+import yaml
+
+from monowheel_sim.description import render_urdf
+from monowheel_sim.model import PARAMETER_SPECS, MonowheelParams
+
+ROOT = Path(__file__).resolve().parents[1]
+URDF = ROOT / 'urdf' / 'monowheel.urdf'
+JOINT_NAMES = ('frame_joint', 'wheel_joint')  # as in joint_states (monowheel_sim.nodes.messages)
+
+
+@pytest.fixture(scope='module')
+def robot() -> ET.Element:
+    return ET.parse(URDF).getroot()
+
+
+@pytest.fixture(scope='module')
+def vehicle() -> dict:
+    doc = yaml.safe_load((ROOT / 'config' / 'monowheel.yaml').read_text(encoding='utf-8'))
+    return doc['sim_node']['ros__parameters']
+
+
+def floats(text: str) -> list[float]:
+    return [float(v) for v in text.split()]
+
+
+def link(robot: ET.Element, name: str) -> ET.Element:
+    found = robot.find(f"link[@name='{name}']")
+    assert found is not None, f'URDF has no link {name!r}'
+    return found
+
+
+def joint(robot: ET.Element, name: str) -> ET.Element:
+    found = robot.find(f"joint[@name='{name}']")
+    assert found is not None, f'URDF has no joint {name!r}'
+    return found
+
+
+def test_file_is_the_generated_description_of_the_default_vehicle():
+    assert URDF.read_text(encoding='utf-8') == render_urdf(), (
+        'urdf/monowheel.urdf is stale: run python -m monowheel_sim.tools.generate')
+
+
+def test_config_defaults_are_the_parameter_specs(vehicle):
+    # The URDF is generated from the PARAMETER_SPECS defaults; the file sim_node reads by
+    # default must describe the same vehicle.
+    for spec in PARAMETER_SPECS:
+        assert vehicle[spec.name] == pytest.approx(spec.default), spec.name
+
+
+def test_tree_is_base_link_with_two_continuous_joints_about_y(robot):
+    links = {el.get('name') for el in robot.findall('link')}
+    assert links == {'base_link', 'wheel', 'frame'}
+    joints = {el.get('name'): el for el in robot.findall('joint')}
+    assert set(joints) == set(JOINT_NAMES)
+    for name, child in (('wheel_joint', 'wheel'), ('frame_joint', 'frame')):
+        j = joints[name]
+        assert j.get('type') == 'continuous', name
+        assert j.find('parent').get('link') == 'base_link', name
+        assert j.find('child').get('link') == child, name
+        # Positive joint angle = rotation about +y = forward rolling (theta2 > 0 moves +x).
+        assert floats(j.find('axis').get('xyz')) == [0.0, 1.0, 0.0], name
+        # Both joints sit at the wheel centre, which base_link is.
+        assert floats(j.find('origin').get('xyz')) == [0.0, 0.0, 0.0], name
+        assert floats(j.find('origin').get('rpy')) == [0.0, 0.0, 0.0], name
+
+
+def test_base_link_has_no_inertia(robot):
+    # KDL (robot_state_publisher) warns about an inertial root link; base_link is a frame only.
+    assert link(robot, 'base_link').find('inertial') is None
+
+
+def test_wheel_mass_and_inertia_are_the_default_vehicle(robot, vehicle):
+    inertial = link(robot, 'wheel').find('inertial')
+    assert float(inertial.find('mass').get('value')) == pytest.approx(vehicle['wheel_mass'])
+    assert floats(inertial.find('origin').get('xyz')) == [0.0, 0.0, 0.0]
+    inertia = inertial.find('inertia').attrib
+    assert float(inertia['iyy']) == pytest.approx(vehicle['wheel_inertia'])
+    for off in ('ixy', 'ixz', 'iyz'):
+        assert float(inertia[off]) == 0.0
+
+
+def test_frame_mass_cog_and_inertia_are_the_default_vehicle(robot, vehicle):
+    inertial = link(robot, 'frame').find('inertial')
+    assert float(inertial.find('mass').get('value')) == pytest.approx(vehicle['body_mass'])
+    rho1, alpha = vehicle['body_cog_distance'], vehicle['body_cog_angle']
+    # G1 = O + rho1 (cos(alpha + theta1), 0, -sin(alpha + theta1)) (docs/model.md): at
+    # theta1 = 0 in the frame's axes; for the default alpha = pi/2, straight below O.
+    x, y, z = floats(inertial.find('origin').get('xyz'))
+    assert (x, y, z) == pytest.approx((rho1 * math.cos(alpha), 0.0, -rho1 * math.sin(alpha)),
+                                      abs=1e-9)
+    inertia = inertial.find('inertia').attrib
+    assert float(inertia['iyy']) == pytest.approx(vehicle['body_inertia'])
+
+
+@pytest.mark.parametrize('name', ['wheel', 'frame'])
+def test_inertia_tensors_are_physical(robot, name):
+    attrs = link(robot, name).find('inertial/inertia').attrib
+    ixx, iyy, izz = (float(attrs[k]) for k in ('ixx', 'iyy', 'izz'))
+    assert min(ixx, iyy, izz) > 0.0
+    # Triangle inequalities of principal moments (Gazebo and URDF checkers reject others).
+    assert ixx + iyy >= izz and iyy + izz >= ixx and izz + ixx >= iyy
+
+
+def test_rotation_sense_of_the_joint_axis_rolls_forward():
+    # A rotation by +a about +y maps the contact point (0, 0, -R) to (-R sin a, 0, -R cos a):
+    # it moves backwards relative to the centre, so rolling without slip moves the centre
+    # forward, by R a: the sign of odom (x = R theta2) and of joint_states agree.
+    R, a = 0.75, 0.1
+    contact = (0.0, 0.0, -R)
+    rx = math.cos(a) * contact[0] + math.sin(a) * contact[2]
+    assert rx == pytest.approx(-R * math.sin(a))
+    assert rx < 0.0
+
+
+def test_visuals_are_primitives(robot):
+    for name in ('wheel', 'frame'):
+        visuals = link(robot, name).findall('visual')
+        assert visuals, f'{name} has no visual: RViz would show nothing'
+        for v in visuals:
+            shapes = [child.tag for child in v.find('geometry')]
+            assert shapes and set(shapes) <= {'box', 'cylinder', 'sphere'}, shapes
+    tyre = link(robot, 'wheel').find("visual[@name='tyre']/geometry/cylinder")
+    assert float(tyre.get('radius')) == pytest.approx(MonowheelParams().wheel_radius)
+
+
+def test_render_follows_the_parameters():
+    p = MonowheelParams(wheel_mass=40.0, body_cog_angle=1.2)
+    robot = ET.fromstring(render_urdf(p))
+    assert float(robot.find("link[@name='wheel']/inertial/mass").get('value')) == 40.0
+    x, _, z = floats(robot.find("link[@name='frame']/inertial/origin").get('xyz'))
+    assert math.atan2(-z, x) == pytest.approx(1.2)
