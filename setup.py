@@ -1,3 +1,5 @@
+# Copyright 2026 monowheel_sim developers
+# SPDX-License-Identifier: Apache-2.0
 """Build script for the monowheel_sim ament_python package (used by colcon and pip)."""
 
 from glob import glob

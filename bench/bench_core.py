@@ -1,3 +1,5 @@
+# Copyright 2026 monowheel_sim developers
+# SPDX-License-Identifier: Apache-2.0
 """Benchmark of the model core (not a test): scalar step cost and batch throughput.
 
 Prints microseconds per scalar RK4 step (moving, and at rest with the rolling element stuck)

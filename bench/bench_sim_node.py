@@ -1,3 +1,5 @@
+# Copyright 2026 monowheel_sim developers
+# SPDX-License-Identifier: Apache-2.0
 """Benchmark of sim_node (not a test): rates, real-time factor, jitter, CPU, command latency.
 
 Runs ``sim_node`` as a child process, the way ``ros2 run`` would, and measures from this one:

@@ -1,3 +1,5 @@
+# Copyright 2026 monowheel_sim developers
+# SPDX-License-Identifier: Apache-2.0
 """Launch the monowheel closed loop: sim_node + controller_node (+ teleop, state publisher, RViz).
 
     ros2 launch monowheel_sim sim.launch.py

@@ -1,3 +1,5 @@
+# Copyright 2026 monowheel_sim developers
+# SPDX-License-Identifier: Apache-2.0
 """ROS 2 parameter files (YAML) for the vehicle: reading, validating and rendering.
 
 A parameter file has the ROS 2 layout that ``--ros-args --params-file`` accepts::

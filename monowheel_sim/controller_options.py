@@ -1,3 +1,5 @@
+# Copyright 2026 monowheel_sim developers
+# SPDX-License-Identifier: Apache-2.0
 """The controller node's own parameters: one declaration for the node, the YAML and the docs.
 
 Each entry of :data:`CONTROLLER_OPTIONS` is a :class:`~monowheel_sim.sim_options.SimOption`

@@ -1,3 +1,5 @@
+# Copyright 2026 monowheel_sim developers
+# SPDX-License-Identifier: Apache-2.0
 """The robot description (URDF) of a vehicle, generated from its parameters.
 
 ``urdf/monowheel.urdf`` is :func:`render_urdf` of the default vehicle, written by

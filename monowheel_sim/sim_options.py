@@ -1,3 +1,5 @@
+# Copyright 2026 monowheel_sim developers
+# SPDX-License-Identifier: Apache-2.0
 """The simulation node's own parameters: one declaration for the node, the YAML and the docs.
 
 Each :class:`SimOption` names one ROS parameter of ``sim_node`` that is not a vehicle parameter

@@ -1,3 +1,5 @@
+# Copyright 2026 monowheel_sim developers
+# SPDX-License-Identifier: Apache-2.0
 """Write small rosbag2 bags with ``rosbags`` (no ROS needed), in the layouts other tools use.
 
 ``ros2 bag record`` on a full ROS install writes ``<dir>/metadata.yaml`` and

@@ -1,3 +1,5 @@
+# Copyright 2026 monowheel_sim developers
+# SPDX-License-Identifier: Apache-2.0
 """Helpers for multi-process rclpy tests: start ``sim_node`` as ``ros2 run`` would, and probe it.
 
 Every test module calls :func:`domain_id_for` with its own name, so modules never see each

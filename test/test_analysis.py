@@ -1,3 +1,5 @@
+# Copyright 2026 monowheel_sim developers
+# SPDX-License-Identifier: Apache-2.0
 """Limits found by simulation, friction limits, and the analyze report."""
 
 from __future__ import annotations

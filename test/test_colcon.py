@@ -1,3 +1,5 @@
+# Copyright 2026 monowheel_sim developers
+# SPDX-License-Identifier: Apache-2.0
 """``colcon build`` of a workspace holding this package, and the installed sim_node running.
 
 What a ROS 2 user does: copy (or clone) the repository into ``<ws>/src``, ``colcon build``,

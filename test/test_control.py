@@ -1,3 +1,5 @@
+# Copyright 2026 monowheel_sim developers
+# SPDX-License-Identifier: Apache-2.0
 """The controller logic without ROS: the reduced frame model, the supervisor, the closed loop.
 
 The closed-loop checks run the model and :class:`SpeedController` in one process

@@ -1,3 +1,5 @@
+# Copyright 2026 monowheel_sim developers
+# SPDX-License-Identifier: Apache-2.0
 """controller_node in closed loop with sim_node: both as their own processes, checked from here.
 
 One sim (real-time factor 2, so the loop runs faster than real time without the batching of

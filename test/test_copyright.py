@@ -1,11 +1,13 @@
+# Copyright 2026 monowheel_sim developers
+# SPDX-License-Identifier: Apache-2.0
 """Copyright and license notices, as ament_python packages have them: ament_copyright.
 
 ament_copyright has no PyPI wheel; on the PyPI install path the same rule (a copyright line and
 a license notice at the top of every source file) is checked here directly. The package's
-license is Apache-2.0 (package.xml, setup.py). The source files carry no per-file notice yet:
-until they do the header check reports the files without one as an expected failure (xfail,
-with the count) instead of passing or breaking the suite; once every file has a header it
-passes, and it fails again for any new file without one.
+license is Apache-2.0 (package.xml, setup.py); every source file starts with a copyright line
+and an SPDX license identifier, and a new file without them fails this test. (ament_copyright
+itself, where it is installed, wants the full Apache header text rather than the SPDX line and
+is reported as an expected failure until the headers are expanded.)
 """
 
 import importlib.util
@@ -47,6 +49,5 @@ def test_copyright():
         head = '\n'.join(path.read_text(encoding='utf-8').splitlines()[:20])
         if not (COPYRIGHT.search(head) and LICENSE.search(head)):
             missing.append(str(path.relative_to(ROOT)))
-    if missing:
-        pytest.xfail(f'{len(missing)} of {len(source_files())} source files have no copyright '
-                     f'and license header yet (first: {missing[0]})')
+    assert not missing, (f'{len(missing)} of {len(source_files())} source files have no '
+                         f'copyright and license header (first: {missing[0]})')

@@ -1,3 +1,5 @@
+# Copyright 2026 monowheel_sim developers
+# SPDX-License-Identifier: Apache-2.0
 """The main job: ``demo`` runs sim_node + controller_node and leaves a bag, a PNG and a summary.
 
 Runs the command as a user would (its own process), with a short profile to keep the test

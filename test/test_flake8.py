@@ -1,3 +1,5 @@
+# Copyright 2026 monowheel_sim developers
+# SPDX-License-Identifier: Apache-2.0
 """flake8 lint, as ament_python packages have it: ament_flake8 where it is importable.
 
 ``colcon test`` in a ROS install runs ament_flake8 (its default configuration: line length 99,

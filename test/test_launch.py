@@ -1,3 +1,5 @@
+# Copyright 2026 monowheel_sim developers
+# SPDX-License-Identifier: Apache-2.0
 """launch/sim.launch.py: its arguments and the executables it starts.
 
 launch and launch_ros are not on PyPI, so on the PyPI install path only the static checks run

@@ -1,3 +1,5 @@
+# Copyright 2026 monowheel_sim developers
+# SPDX-License-Identifier: Apache-2.0
 """The vectorised batch integrator gives the scalar model's trajectories, vehicle by vehicle."""
 
 from __future__ import annotations

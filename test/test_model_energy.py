@@ -1,3 +1,5 @@
+# Copyright 2026 monowheel_sim developers
+# SPDX-License-Identifier: Apache-2.0
 """Energy: conservation without losses and inputs, and the energy balance with them."""
 
 from __future__ import annotations

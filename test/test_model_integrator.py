@@ -1,3 +1,5 @@
+# Copyright 2026 monowheel_sim developers
+# SPDX-License-Identifier: Apache-2.0
 """RK4 accuracy, stick/slip without chatter or creep, actuator limits and bad input."""
 
 from __future__ import annotations

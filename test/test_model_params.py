@@ -1,3 +1,5 @@
+# Copyright 2026 monowheel_sim developers
+# SPDX-License-Identifier: Apache-2.0
 """Parameter declarations, validation and the parameter file."""
 
 from __future__ import annotations

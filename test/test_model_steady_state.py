@@ -1,3 +1,5 @@
+# Copyright 2026 monowheel_sim developers
+# SPDX-License-Identifier: Apache-2.0
 """Closed-form steady states reproduced by simulation, and the paper's eq. (24)."""
 
 from __future__ import annotations

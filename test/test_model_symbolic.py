@@ -1,3 +1,5 @@
+# Copyright 2026 monowheel_sim developers
+# SPDX-License-Identifier: Apache-2.0
 """Independent symbolic derivation (sympy) of both variants, compared with the code.
 
 Nothing here reuses the model's coefficients: positions, energies and virtual work are written

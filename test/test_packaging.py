@@ -1,3 +1,5 @@
+# Copyright 2026 monowheel_sim developers
+# SPDX-License-Identifier: Apache-2.0
 """Checks of the packaging: package.xml, setup.py, setup.cfg and requirements/*.txt agree.
 
 These run without starting rclpy; they import the modules named by console_scripts entries.

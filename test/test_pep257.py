@@ -1,3 +1,5 @@
+# Copyright 2026 monowheel_sim developers
+# SPDX-License-Identifier: Apache-2.0
 """Docstring lint (PEP 257), as ament_python packages have it: ament_pep257 where importable.
 
 ament_pep257 has no PyPI wheel; on the PyPI install path ruff's pydocstyle rules (D) with the

@@ -1,3 +1,5 @@
+# Copyright 2026 monowheel_sim developers
+# SPDX-License-Identifier: Apache-2.0
 """``plot``: PNG figures from a bag (several layouts) and from the ``simulate`` CSV; bad inputs."""
 
 from __future__ import annotations

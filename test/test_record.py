@@ -1,3 +1,5 @@
+# Copyright 2026 monowheel_sim developers
+# SPDX-License-Identifier: Apache-2.0
 """``record``: complete bags on SIGINT/SIGTERM, a readable prefix after kill -9, and our reader.
 
 The ROS tests run ``record`` as a user would (its own process) against a test-side publisher

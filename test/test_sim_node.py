@@ -1,3 +1,5 @@
+# Copyright 2026 monowheel_sim developers
+# SPDX-License-Identifier: Apache-2.0
 """sim_node end to end: the node runs as its own process, the checks run in this one.
 
 Most tests share one node running at real-time factor 1 in the namespace ``/rt`` (which also

@@ -1,3 +1,5 @@
+# Copyright 2026 monowheel_sim developers
+# SPDX-License-Identifier: Apache-2.0
 """The parts of sim_node that need no running ROS graph: options, stepper, messages, docs."""
 
 from __future__ import annotations

@@ -1,3 +1,5 @@
+# Copyright 2026 monowheel_sim developers
+# SPDX-License-Identifier: Apache-2.0
 """The offline simulation command line (no ROS)."""
 
 from __future__ import annotations

@@ -1,3 +1,5 @@
+# Copyright 2026 monowheel_sim developers
+# SPDX-License-Identifier: Apache-2.0
 """teleop_node through a pseudo-terminal: keys in, cmd_vel out, the terminal restored."""
 
 from __future__ import annotations

@@ -1,3 +1,5 @@
+# Copyright 2026 monowheel_sim developers
+# SPDX-License-Identifier: Apache-2.0
 """/tf from sim_node: odom -> base_link, stamped like odom, switched by ``publish_tf``.
 
 Where tf2_msgs is importable (a ROS install) the node broadcasts it; on the PyPI install path

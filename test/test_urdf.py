@@ -1,3 +1,5 @@
+# Copyright 2026 monowheel_sim developers
+# SPDX-License-Identifier: Apache-2.0
 """urdf/monowheel.urdf: the joints sim_node publishes, and the default vehicle's masses/inertias.
 
 The URDF is generated (``python -m monowheel_sim.tools.generate``, checked current by

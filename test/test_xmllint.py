@@ -1,3 +1,5 @@
+# Copyright 2026 monowheel_sim developers
+# SPDX-License-Identifier: Apache-2.0
 """XML lint, as ament packages have it: ament_xmllint where importable, else lxml.
 
 ament_xmllint runs ``xmllint`` on every XML file and validates it against the schema its

@@ -1,3 +1,5 @@
+# Copyright 2026 monowheel_sim developers
+# SPDX-License-Identifier: Apache-2.0
 """Draw the figures of docs/ and the README from the model.
 
 Run from the repository root: ``.venv/bin/python docs/figures/make_figures.py``.

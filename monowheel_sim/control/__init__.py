@@ -1,3 +1,5 @@
+# Copyright 2026 monowheel_sim developers
+# SPDX-License-Identifier: Apache-2.0
 """Closed-loop control of the monowheel, without ROS: speed tracking and rider safety.
 
 :class:`SpeedController` (reference shaping, model feed-forward, PI with anti-windup, slosh

@@ -1,3 +1,5 @@
+# Copyright 2026 monowheel_sim developers
+# SPDX-License-Identifier: Apache-2.0
 """Offline closed loop: the model and :class:`SpeedController` in one process, no ROS.
 
 The same arrangement as ``sim_node`` + ``controller_node``: physics in fixed steps with the

@@ -1,3 +1,5 @@
+# Copyright 2026 monowheel_sim developers
+# SPDX-License-Identifier: Apache-2.0
 """The speed controller: a speed loop over a frame-tilt loop, with the safety supervisor.
 
 One :meth:`SpeedController.update` per control period turns a speed set-point [m/s] and the

@@ -1,3 +1,5 @@
+# Copyright 2026 monowheel_sim developers
+# SPDX-License-Identifier: Apache-2.0
 """Rider-safety supervisor: bounds on the wheel couple that keep the frame near hanging.
 
 The frame hangs from the axle as a pendulum (:class:`~monowheel_sim.control.vehicle.

@@ -1,3 +1,5 @@
+# Copyright 2026 monowheel_sim developers
+# SPDX-License-Identifier: Apache-2.0
 """Model quantities the controller needs: mass matrix, frame pendulum, cruise and feed-forward.
 
 Everything here follows ``docs/model.md`` (full variant) and the signs of

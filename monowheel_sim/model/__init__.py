@@ -1,3 +1,5 @@
+# Copyright 2026 monowheel_sim developers
+# SPDX-License-Identifier: Apache-2.0
 """The monowheel model core: parameters, equations of motion, integrator, steady states.
 
 Pure Python + numpy/scipy; never imports ROS, so offline tools and tests use it directly.

@@ -1,3 +1,5 @@
+# Copyright 2026 monowheel_sim developers
+# SPDX-License-Identifier: Apache-2.0
 """Actuator limits: the one function every caller (node, CLI, controller, tools) applies."""
 
 from __future__ import annotations

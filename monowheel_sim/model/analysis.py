@@ -1,3 +1,5 @@
+# Copyright 2026 monowheel_sim developers
+# SPDX-License-Identifier: Apache-2.0
 """Design-study analyses: limits found by simulation, friction limits, lift-off.
 
 The closed forms live in :mod:`.steady_state`; the limits here that need the dynamics (a step

@@ -1,3 +1,5 @@
+# Copyright 2026 monowheel_sim developers
+# SPDX-License-Identifier: Apache-2.0
 """Vectorised integration of many vehicles at once (parameter sweeps, design studies).
 
 :class:`BatchModel` holds N vehicles (any mix of parameters, one variant) as numpy arrays and

@@ -1,3 +1,5 @@
+# Copyright 2026 monowheel_sim developers
+# SPDX-License-Identifier: Apache-2.0
 """Equations of motion of the planar monowheel (Deliu & Deliu 2009, corrected and completed).
 
 State and sign conventions (REP 103: x forward, z up, axle along +y):

@@ -1,3 +1,5 @@
+# Copyright 2026 monowheel_sim developers
+# SPDX-License-Identifier: Apache-2.0
 """Errors raised by the model core.
 
 Both derive from :class:`ValueError`, so callers that only care about "bad input" can catch

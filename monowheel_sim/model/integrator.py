@@ -1,3 +1,5 @@
+# Copyright 2026 monowheel_sim developers
+# SPDX-License-Identifier: Apache-2.0
 """Fixed-step integration: classical RK4 with exact stick/slip events.
 
 Inputs are held constant over a step. Within a step the contact mode (which Coulomb elements

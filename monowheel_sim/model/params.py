@@ -1,3 +1,5 @@
+# Copyright 2026 monowheel_sim developers
+# SPDX-License-Identifier: Apache-2.0
 """Vehicle parameters: the one place where each parameter's name, unit, default and rule live.
 
 :class:`MonowheelParams` is a frozen dataclass; every field carries a :class:`ParamSpec` in its

@@ -1,3 +1,5 @@
+# Copyright 2026 monowheel_sim developers
+# SPDX-License-Identifier: Apache-2.0
 """Closed-form steady states: cruise couple, frame tilt, the paper's eq. (24), top speed.
 
 Steady cruise means theta1 constant and theta2_dot = omega constant (v = R * omega > 0). Then

@@ -1,3 +1,5 @@
+# Copyright 2026 monowheel_sim developers
+# SPDX-License-Identifier: Apache-2.0
 """``controller_node``: closes the speed loop around ``sim_node`` with the rider-safety supervisor.
 
 ``ros2 run monowheel_sim controller_node`` (or the venv's ``controller_node`` script). It

@@ -1,3 +1,5 @@
+# Copyright 2026 monowheel_sim developers
+# SPDX-License-Identifier: Apache-2.0
 """State-to-message conversion: the one place that maps the model's numbers onto ROS messages.
 
 Every state topic of ``sim_node`` is built here from one :class:`Sample` (state, couples and the

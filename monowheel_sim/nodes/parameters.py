@@ -1,3 +1,5 @@
+# Copyright 2026 monowheel_sim developers
+# SPDX-License-Identifier: Apache-2.0
 """ROS parameter declarations of the nodes, built from the one definition of each parameter.
 
 The vehicle parameters come from :data:`monowheel_sim.model.PARAMETER_SPECS` and each node's own

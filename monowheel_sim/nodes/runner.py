@@ -1,3 +1,5 @@
+# Copyright 2026 monowheel_sim developers
+# SPDX-License-Identifier: Apache-2.0
 """The ``main`` of a long-running node, written once (ros2/examples' pattern).
 
 Initialise rclpy, build the node, spin until Ctrl-C or SIGTERM, and shut down without a

@@ -1,3 +1,5 @@
+# Copyright 2026 monowheel_sim developers
+# SPDX-License-Identifier: Apache-2.0
 """``sim_node``: runs the monowheel model at a fixed rate and serves it on ROS 2 interfaces.
 
 ``ros2 run monowheel_sim sim_node --ros-args --params-file config/monowheel.yaml`` (or the

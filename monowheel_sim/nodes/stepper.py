@@ -1,3 +1,5 @@
+# Copyright 2026 monowheel_sim developers
+# SPDX-License-Identifier: Apache-2.0
 """Deterministic fixed-step simulation of the vehicle with latched commands (no ROS here).
 
 The node owns a :class:`Stepper` and only decides *when* to call :meth:`Stepper.step`; the

@@ -1,3 +1,5 @@
+# Copyright 2026 monowheel_sim developers
+# SPDX-License-Identifier: Apache-2.0
 """``teleop_node``: drive the monowheel from the keyboard, in the style of teleop_twist_keyboard.
 
 ``ros2 run monowheel_sim teleop_node`` in a terminal (with ``controller_node`` and ``sim_node``

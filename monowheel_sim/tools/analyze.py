@@ -1,3 +1,5 @@
+# Copyright 2026 monowheel_sim developers
+# SPDX-License-Identifier: Apache-2.0
 """Design-study report of a vehicle: cruise couple, top speed, overturn and friction limits.
 
 ``analyze --params config/monowheel.yaml --out report/`` writes ``report.md`` and PNG figures:

@@ -1,3 +1,5 @@
+# Copyright 2026 monowheel_sim developers
+# SPDX-License-Identifier: Apache-2.0
 """Read rosbag2 bags, whatever wrote them, including a bag whose recorder was killed.
 
 :func:`read_messages` accepts

@@ -1,3 +1,5 @@
+# Copyright 2026 monowheel_sim developers
+# SPDX-License-Identifier: Apache-2.0
 r"""The closed-loop demo: sim_node + controller_node drive a scripted set-point profile.
 
 ``demo`` (or ``bash scripts/demo``) starts ``sim_node`` and ``controller_node`` as child

@@ -1,3 +1,5 @@
+# Copyright 2026 monowheel_sim developers
+# SPDX-License-Identifier: Apache-2.0
 """Regenerate the files derived from the parameter declarations.
 
 ``python -m monowheel_sim.tools.generate`` rewrites ``config/monowheel.yaml``, the parameter

@@ -1,3 +1,5 @@
+# Copyright 2026 monowheel_sim developers
+# SPDX-License-Identifier: Apache-2.0
 r"""Plot a run: a rosbag2 bag (``record``, ``demo``, ``ros2 bag record``) or a ``simulate`` CSV.
 
 Example::

@@ -1,3 +1,5 @@
+# Copyright 2026 monowheel_sim developers
+# SPDX-License-Identifier: Apache-2.0
 r"""Record the simulator's topics into a rosbag2 bag (MCAP, or sqlite3), crash-safe.
 
 Example::

@@ -1,3 +1,5 @@
+# Copyright 2026 monowheel_sim developers
+# SPDX-License-Identifier: Apache-2.0
 r"""Offline simulation: a vehicle file and a couple profile in, a CSV trajectory out (no ROS).
 
 Example::
