@@ -34,13 +34,14 @@
   <exec_depend>ros2bag</exec_depend>
   <exec_depend>rosbag2_storage_mcap</exec_depend>
 
-  <!-- Python libraries (rosdep keys of rosdistro's rosdep/python.yaml). python3-rosbags has no
-       key there: skip it in rosdep install and pip install rosbags (README, For ROS users). -->
+  <!-- Python libraries (rosdep keys of rosdistro's rosdep/python.yaml; rosbags is on PyPI
+       only, hence its -pip key; numba compiles the batch integrator). -->
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
-  <exec_depend>python3-rosbags</exec_depend>
+  <exec_depend>python3-numba</exec_depend>
+  <exec_depend>python3-rosbags-pip</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-sympy</test_depend>

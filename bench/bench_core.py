@@ -1,23 +1,43 @@
 # Copyright 2026 monowheel_sim developers
-# SPDX-License-Identifier: Apache-2.0
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
 """Benchmark of the model core (not a test): scalar step cost and batch throughput.
 
-Prints microseconds per scalar RK4 step (moving, and at rest with the rolling element stuck)
-and vehicle-steps per second of the batch integrator for a few batch sizes, for the same
-default vehicle and the same 1 ms step. No ROS. Run: ``.venv/bin/python bench/bench_core.py``.
+Prints microseconds per scalar RK4 step (moving, and at rest with the rolling element stuck),
+then for the batch integrator (numba-compiled, parallel over the cores): the first call's cost
+(compilation, or loading the cache), vehicle-steps per second for a few batch sizes with one
+thread and with all, for constant couples and for couples given as a function of time, and the
+wall time of a 100 x 100 design sweep of a 10 s launch-and-stop manoeuvre
+(``analysis.manoeuvre_map``). The same default vehicle and 1 ms step throughout. No ROS.
+Run: ``.venv/bin/python bench/bench_core.py``.
 """
 
 from __future__ import annotations
 
 import argparse
-from functools import partial
 import os
 import time
 
 import numpy as np
 
 from monowheel_sim.model import MonowheelModel, MonowheelParams, advance
-from monowheel_sim.model.batch import BatchModel
+from monowheel_sim.model.analysis import manoeuvre_map
+from monowheel_sim.model.batch import BatchModel, simulate_batch
+
+try:
+    import numba
+except ImportError:  # the batch then runs in CPython
+    numba = None
 
 
 def _per_call(fn, n: int) -> float:
@@ -27,11 +47,29 @@ def _per_call(fn, n: int) -> float:
     return (time.perf_counter() - t0) / n
 
 
+def _best(fn, repeats: int) -> float:
+    best = float('inf')
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def _profile(t: float) -> float:
+    return 1.0 if t < 0.5 else -1.0
+
+
 def main() -> int:
     """Run the benchmark and print the numbers."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--steps', type=int, default=20000, help='scalar steps per case')
-    parser.add_argument('--batch-steps', type=int, default=100, help='steps per batch case')
+    parser.add_argument('--repeats', type=int, default=3, help='best of this many batch runs')
+    parser.add_argument('--sides', type=int, nargs='+', default=[10, 32, 100],
+                        help='batch sizes, as grid sides (default: %(default)s vehicles per '
+                        'side)')
+    parser.add_argument('--sweep-side', type=int, default=100,
+                        help='vehicles per side of the design sweep (default: %(default)s)')
     args = parser.parse_args()
     print(f'load average at the start: {" ".join(f"{v:.2f}" for v in os.getloadavg())}')
     model = MonowheelModel(MonowheelParams())
@@ -42,15 +80,40 @@ def main() -> int:
         print(f'scalar step, {name}: {checked * 1e6:.2f} us (step), {raw * 1e6:.2f} us '
               '(advance, inputs not re-checked)')
     base = MonowheelParams()
-    for side in (10, 32, 100):
+    batch = BatchModel.sweep(base, body_cog_distance=np.linspace(0.1, 0.5, 4),
+                             gear_ratio=np.linspace(2.0, 8.0, 4))
+    t0 = time.perf_counter()
+    simulate_batch(batch, 1e-3)
+    print(f'batch first call (compiles, or loads the cached kernel): '
+          f'{time.perf_counter() - t0:.2f} s')
+    threads = numba.get_num_threads() if numba else 1
+    for side in args.sides:
         batch = BatchModel.sweep(base, body_cog_distance=np.linspace(0.1, 0.5, side),
                                  gear_ratio=np.linspace(2.0, 8.0, side))
-        x = np.tile([0.0, 0.0, 0.0, 3.0], (batch.n, 1))
-        ce = np.full(batch.n, 1.0)
-        cb = np.zeros(batch.n)
-        t = _per_call(partial(batch.step, x, ce, cb, 1e-3), args.batch_steps)
-        print(f'batch step, {batch.n} vehicles moving: {t * 1e3:.3f} ms per step, '
-              f'{batch.n / t:.3g} vehicle-steps/s, {t / batch.n * 1e9:.0f} ns per vehicle-step')
+        x0 = np.tile([0.0, 0.0, 0.0, 3.0], (batch.n, 1))
+        steps = max(10, min(2000, int(2e7 / batch.n)))
+        for n_threads in sorted({1, threads}):
+            if numba:
+                numba.set_num_threads(n_threads)
+            for label, couple in (('constant couple', 1.0), ('couple(t)', _profile)):
+                t = _best(lambda c=couple, b=batch, x=x0, k=steps: simulate_batch(
+                    b, k * 1e-3, engine_torque=c, initial_state=x, every=k), args.repeats)
+                rate = batch.n * steps / t
+                print(f'batch, {batch.n} vehicles moving, {n_threads} thread(s), {label}: '
+                      f'{rate:.3g} vehicle-steps/s ({t / steps / batch.n * 1e9:.0f} ns per '
+                      f'vehicle-step; {steps} steps)')
+    if numba:
+        numba.set_num_threads(threads)
+    side = args.sweep_side
+    x0, y0 = base.body_cog_distance, base.gear_ratio
+    t0 = time.perf_counter()
+    result = manoeuvre_map(base, 'body_cog_distance', np.linspace(0.5 * x0, 1.5 * x0, side),
+                           'gear_ratio', np.linspace(0.5 * y0, 1.5 * y0, side))
+    t = time.perf_counter() - t0
+    steps = round(result.duration / result.dt)
+    print(f'design sweep, {side} x {side} vehicles, {result.duration:g} s manoeuvre at '
+          f'{result.dt * 1e3:g} ms ({side * side * steps:.3g} vehicle-steps), {threads} '
+          f'thread(s): {t:.1f} s wall, {side * side * steps / t:.3g} vehicle-steps/s')
     print(f'load average at the end: {" ".join(f"{v:.2f}" for v in os.getloadavg())}')
     return 0
 

@@ -1,13 +1,23 @@
 # Copyright 2026 monowheel_sim developers
-# SPDX-License-Identifier: Apache-2.0
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
 """Copyright and license notices, as ament_python packages have them: ament_copyright.
 
-ament_copyright has no PyPI wheel; on the PyPI install path the same rule (a copyright line and
-a license notice at the top of every source file) is checked here directly. The package's
-license is Apache-2.0 (package.xml, setup.py); every source file starts with a copyright line
-and an SPDX license identifier, and a new file without them fails this test. (ament_copyright
-itself, where it is installed, wants the full Apache header text rather than the SPDX line and
-is reported as an expected failure until the headers are expanded.)
+The package's license is Apache-2.0 (package.xml, setup.py, LICENSE). Every source file starts
+with a copyright line and the standard Apache-2.0 notice that ament_copyright recognises (the
+header of the ros2 repositories). Where ament_copyright is installed (a ROS install) it is run
+and must pass; on the PyPI install path, which has no ament_copyright wheel, the same header is
+checked here line by line, so a file without it fails either way.
 """
 
 import importlib.util
@@ -19,8 +29,22 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 SOURCE_DIRS = ('monowheel_sim', 'launch', 'test', 'scripts', 'bench')
-COPYRIGHT = re.compile(r'Copyright(?: \(c\))? \d{4}', re.IGNORECASE)
-LICENSE = re.compile(r'(Licensed under the Apache License|SPDX-License-Identifier: Apache-2\.0)')
+COPYRIGHT = re.compile(r'# Copyright \d{4}(-\d{4})? \S.*')
+#: The Apache-2.0 notice under the copyright line, as in the ros2 repositories.
+NOTICE = """\
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+""".splitlines()
 
 
 def source_files() -> list[Path]:
@@ -36,18 +60,40 @@ def test_license_is_declared_once():
     assert "license='Apache-2.0'" in (ROOT / 'setup.py').read_text(encoding='utf-8')
 
 
-def test_copyright():
-    if importlib.util.find_spec('ament_copyright') is not None:
-        from ament_copyright.main import main
+def has_header(path: Path) -> bool:
+    lines = path.read_text(encoding='utf-8').splitlines()
+    if lines and lines[0].startswith('#!'):
+        lines = lines[1:]
+    return (len(lines) > len(NOTICE) and COPYRIGHT.fullmatch(lines[0]) is not None
+            and lines[1:1 + len(NOTICE)] == NOTICE)
 
-        rc = main(argv=[str(ROOT / d) for d in SOURCE_DIRS if (ROOT / d).is_dir()])
-        if rc != 0:
-            pytest.xfail('ament_copyright: source files have no copyright header yet')
-        return
-    missing = []
-    for path in source_files():
-        head = '\n'.join(path.read_text(encoding='utf-8').splitlines()[:20])
-        if not (COPYRIGHT.search(head) and LICENSE.search(head)):
-            missing.append(str(path.relative_to(ROOT)))
-    assert not missing, (f'{len(missing)} of {len(source_files())} source files have no '
-                         f'copyright and license header (first: {missing[0]})')
+
+def test_every_source_file_has_the_header():
+    missing = [str(p.relative_to(ROOT)) for p in source_files() if not has_header(p)]
+    assert not missing, (f'{len(missing)} of {len(source_files())} source files lack the '
+                         f'copyright + Apache-2.0 header (first: {missing[0]})')
+
+
+def test_the_header_check_rejects_a_short_form(tmp_path):
+    spdx = tmp_path / 'spdx.py'
+    spdx.write_text('# Copyright 2026 someone\n# SPDX-License-Identifier: Apache-2.0\n')
+    assert not has_header(spdx)
+    full = tmp_path / 'full.py'
+    full.write_text('\n'.join(['#!/usr/bin/env python3', '# Copyright 2026 someone', *NOTICE,
+                               '"""Doc."""', '']))
+    assert has_header(full)
+
+
+def test_license_file_is_the_apache_2_text():
+    text = (ROOT / 'LICENSE').read_text(encoding='utf-8')
+    assert 'Apache License' in text and 'Version 2.0, January 2004' in text
+    assert 'END OF TERMS AND CONDITIONS' in text
+
+
+@pytest.mark.skipif(importlib.util.find_spec('ament_copyright') is None,
+                    reason='ament_copyright is not installed (no PyPI wheel; a ROS install '
+                    'has it): the same header is checked by test_every_source_file_has_the_header')
+def test_ament_copyright():
+    from ament_copyright.main import main
+
+    assert main(argv=[str(ROOT / d) for d in SOURCE_DIRS if (ROOT / d).is_dir()]) == 0

@@ -1,5 +1,16 @@
 # Copyright 2026 monowheel_sim developers
-# SPDX-License-Identifier: Apache-2.0
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
 """The vectorised batch integrator gives the scalar model's trajectories, vehicle by vehicle."""
 
 from __future__ import annotations
@@ -81,3 +92,59 @@ def test_bad_inputs():
         batch.step(np.zeros((2, 4)), 0.0, 0.0, 0.0)
     with pytest.raises(ValueError, match='at least one vehicle'):
         BatchModel([])
+
+
+def test_sampling_chunks_and_envelope_do_not_change_the_trajectory(monkeypatch):
+    batch = BatchModel.sweep(P, body_cog_distance=[0.2, 0.35], gear_ratio=[4.0, 6.0])
+    full = simulate_batch(batch, 1.0, engine_torque=_engine, brake_torque=40.0)
+    # Profiles are sampled in chunks of steps: make the chunks 3 steps long.
+    monkeypatch.setattr('monowheel_sim.model.batch._CHUNK', 3 * batch.n)
+    sparse = simulate_batch(batch, 1.0, engine_torque=_engine, brake_torque=40.0, every=7)
+    assert np.array_equal(sparse.time[:-1], full.time[::7])
+    assert np.array_equal(sparse.state[:-1], full.state[::7])
+    assert sparse.time[-1] == full.time[-1] and np.array_equal(sparse.state[-1], full.state[-1])
+    assert np.array_equal(sparse.minimum, full.state.min(axis=0))
+    assert np.array_equal(sparse.maximum, full.state.max(axis=0))
+
+
+def test_constant_and_array_couples_take_the_one_call_path_with_the_same_result():
+    batch = BatchModel([P, P])
+    held = simulate_batch(batch, 0.5, engine_torque=np.array([1.0, -1.0]), every=50)
+    called = simulate_batch(batch, 0.5, engine_torque=lambda t: np.array([1.0, -1.0]),
+                            every=50)
+    assert np.array_equal(held.state, called.state)
+    assert held.state[-1, 0, 3] > 0.0 > held.state[-1, 1, 3]
+
+
+def test_kernels_run_compiled_and_the_python_fallback_agrees(monkeypatch):
+    from monowheel_sim.model import batch as batch_module
+    from monowheel_sim.model import compiled
+
+    model = BatchModel.sweep(P, body_cog_distance=[0.2, 0.35])
+    compiled_run = simulate_batch(model, 0.3, engine_torque=_engine, brake_torque=_brake)
+    assert batch_module._run.compiled == compiled.AVAILABLE
+    # Without numba the same function runs in CPython.
+    monkeypatch.setattr(compiled, 'AVAILABLE', False)
+    monkeypatch.setattr(batch_module, '_run', compiled.Kernel(batch_module._run.python))
+    python_run = simulate_batch(model, 0.3, engine_torque=_engine, brake_torque=_brake)
+    assert not batch_module._run.compiled
+    assert np.array_equal(compiled_run.state, python_run.state)
+
+
+def test_the_compiled_vehicle_row_has_every_coefficient():
+    from monowheel_sim.model.dynamics import Coefficients
+
+    c = MonowheelModel(P).c
+    batch = BatchModel([P])
+    assert batch._coefficients.shape == (1, len(Coefficients._fields) - 1)
+    from monowheel_sim.model.batch import _vehicle
+
+    assert _vehicle(True, batch._coefficients[0]) == c
+
+
+def test_bad_profile_values_are_rejected():
+    batch = BatchModel([P, P])
+    with pytest.raises(InputError, match='must be finite'):
+        simulate_batch(batch, 0.1, engine_torque=lambda t: math.nan if t > 0.05 else 1.0)
+    with pytest.raises(InputError, match='every: must be an integer'):
+        simulate_batch(batch, 0.1, every=0)

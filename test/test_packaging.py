@@ -1,5 +1,16 @@
 # Copyright 2026 monowheel_sim developers
-# SPDX-License-Identifier: Apache-2.0
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
 """Checks of the packaging: package.xml, setup.py, setup.cfg and requirements/*.txt agree.
 
 These run without starting rclpy; they import the modules named by console_scripts entries.
@@ -46,7 +57,9 @@ MODULE_TO_ROSDEP = {
     'scipy': 'python3-scipy',
     'yaml': 'python3-yaml',
     'matplotlib': 'python3-matplotlib',
-    'rosbags': 'python3-rosbags',
+    'rosbags': 'python3-rosbags-pip',
+    'numba': 'python3-numba',
+    'llvmlite': 'python3-numba',  # numba's compiler back end, installed with it
     'sympy': 'python3-sympy',
     'pytest': 'python3-pytest',
     'lxml': 'python3-lxml',
@@ -77,7 +90,8 @@ ROSDEP_TO_PYPI = {
     'python3-scipy': 'scipy',
     'python3-yaml': 'pyyaml',
     'python3-matplotlib': 'matplotlib',
-    'python3-rosbags': 'rosbags',
+    'python3-rosbags-pip': 'rosbags',
+    'python3-numba': 'numba',
     'python3-sympy': 'sympy',
     'python3-pytest': 'pytest',
     'python3-lxml': 'lxml',

@@ -1,5 +1,16 @@
 # Copyright 2026 monowheel_sim developers
-# SPDX-License-Identifier: Apache-2.0
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
 """Design-study analyses: limits found by simulation, friction limits, lift-off.
 
 The closed forms live in :mod:`.steady_state`; the limits here that need the dynamics (a step
@@ -18,9 +29,11 @@ import numpy.typing as npt
 
 from .batch import BatchModel, simulate_batch
 from .dynamics import MonowheelModel
+from .errors import ParameterError
 from .params import MonowheelParams
 
-__all__ = ['FrictionLimits', 'brake_loop_speed', 'friction_limits', 'step_overturn_limit']
+__all__ = ['FrictionLimits', 'ManoeuvreMap', 'brake_loop_speed', 'friction_limits',
+           'manoeuvre_map', 'step_overturn_limit']
 
 
 def _threshold(overturns: Callable[[npt.NDArray[np.float64]], npt.NDArray[np.bool_]],
@@ -103,8 +116,69 @@ def friction_limits(params: MonowheelParams) -> FrictionLimits:
     Fx = M R theta2''; the tyre holds while M R tau / m22 <= mu M g, i.e.
     tau <= mu g m22 / R.
     """
-    m22 = MonowheelModel(params)._m22
+    m22 = MonowheelModel(params).c.m22
     tau = params.friction_coefficient * params.gravity * m22 / params.wheel_radius
     lift = math.sqrt(params.total_mass * params.gravity
                      / (params.body_mass * params.body_cog_distance))
     return FrictionLimits(tau, tau / params.engine_ratio, lift)
+
+
+@dataclass(frozen=True)
+class ManoeuvreMap:
+    """Peak frame angles of a launch-and-stop manoeuvre over a grid of two design parameters.
+
+    ``values[name]`` are the grid axes; ``forward`` and ``backward`` (len(y), len(x)) [rad]
+    are the largest forward tilt (-min theta1, launching) and backward swing (max theta1,
+    braking) of each vehicle, NaN where the parameter combination is invalid. A value above
+    pi/2 means the frame swung past horizontal: the rider looped.
+    """
+
+    x_name: str
+    xs: npt.NDArray[np.float64]
+    y_name: str
+    ys: npt.NDArray[np.float64]
+    forward: npt.NDArray[np.float64]
+    backward: npt.NDArray[np.float64]
+    engine_torque: float
+    launch: float
+    brake_torque: float
+    duration: float
+    dt: float
+
+
+def manoeuvre_map(base: MonowheelParams, x_name: str, xs: npt.ArrayLike, y_name: str,
+                  ys: npt.ArrayLike, *, engine_torque: float = 3.0, launch: float = 6.0,
+                  brake_torque: float = 40.0, duration: float = 10.0,
+                  dt: float = 1e-3) -> ManoeuvreMap:
+    """Simulate every vehicle of the grid through a launch and a stop (one batch run).
+
+    From rest with the frame hanging: a step of ``engine_torque`` [N m] held for ``launch``
+    [s], then the engine off and ``brake_torque`` [N m] until ``duration`` [s], both within
+    each vehicle's actuator limits. (The default vehicle reaches 7.5 m/s; its frame tilts
+    46 deg forward and swings 51 deg back.) ``xs`` and ``ys`` are values of two
+    :class:`MonowheelParams` fields.
+    """
+    xs, ys = np.asarray(xs, dtype=float), np.asarray(ys, dtype=float)
+    fields = base.to_dict()
+    vehicles, index = [], []
+    for i, y in enumerate(ys):
+        for j, x in enumerate(xs):
+            try:
+                vehicles.append(MonowheelParams(**{**fields, x_name: float(x),
+                                                   y_name: float(y)}))
+            except ParameterError:
+                continue  # an invalid combination: NaN on the map
+            index.append((i, j))
+    forward = np.full((ys.size, xs.size), np.nan)
+    backward = np.full((ys.size, xs.size), np.nan)
+    if vehicles:
+        batch = BatchModel(vehicles)
+        run = simulate_batch(
+            batch, duration, dt=dt, every=max(1, math.ceil(duration / dt)),
+            engine_torque=lambda t: engine_torque if t < launch else 0.0,
+            brake_torque=lambda t: 0.0 if t < launch else brake_torque)
+        rows, cols = np.array(index).T
+        forward[rows, cols] = -run.minimum[:, 0]
+        backward[rows, cols] = run.maximum[:, 0]
+    return ManoeuvreMap(x_name, xs, y_name, ys, forward, backward, engine_torque, launch,
+                        brake_torque, duration, dt)

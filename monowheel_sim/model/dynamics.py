@@ -1,5 +1,16 @@
 # Copyright 2026 monowheel_sim developers
-# SPDX-License-Identifier: Apache-2.0
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
 """Equations of motion of the planar monowheel (Deliu & Deliu 2009, corrected and completed).
 
 State and sign conventions (REP 103: x forward, z up, axle along +y):
@@ -46,13 +57,12 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 import math
-from typing import Any, Literal
+from typing import Literal, NamedTuple
 
-from . import integrator
 from .errors import InputError
 from .params import MonowheelParams
 
-__all__ = ['VARIANTS', 'Evaluation', 'Mode', 'MonowheelModel', 'State', 'Variant']
+__all__ = ['VARIANTS', 'Coefficients', 'Evaluation', 'Mode', 'MonowheelModel', 'State', 'Variant']
 
 Variant = Literal['full', 'paper']
 VARIANTS: tuple[Variant, ...] = ('full', 'paper')
@@ -117,35 +127,32 @@ class MonowheelModel:
         rho1, g = p.body_cog_distance, p.gravity
         n3, ne = p.pinion_ratio, p.engine_ratio
         J3, Je = p.pinion_inertia, p.engine_inertia
-        self._full = full
-        self._alpha = p.body_cog_angle
-        self._R = R
-        self._ne = ne
-        self._s = p.rolling_resistance_length
-        self._kS = p.air_drag_coefficient
+        s, kS = p.rolling_resistance_length, p.air_drag_coefficient
         if full:
             # T = 1/2 M2 (R th2')^2 + 1/2 J2 th2'^2 + 1/2 M1 |v_G1|^2 + 1/2 J1 th1'^2
             #   + 1/2 J3 (th1' + n3 (th2' - th1'))^2 + 1/2 Je (th1' + ne (th2' - th1'))^2
-            self._m11 = M1 * rho1**2 + p.body_inertia + J3 * (1 - n3) ** 2 + Je * (1 - ne) ** 2
-            self._m12c = J3 * n3 * (1 - n3) + Je * ne * (1 - ne)
-            self._m22 = (M1 + M2) * R**2 + p.wheel_inertia + J3 * n3**2 + Je * ne**2
-            self._mrho = M1 * rho1  # first moment of the moving-CoG mass about O
-            self._mass = M1 + M2
-            self._damping = p.bearing_damping
+            m11 = M1 * rho1**2 + p.body_inertia + J3 * (1 - n3) ** 2 + Je * (1 - ne) ** 2
+            m12c = J3 * n3 * (1 - n3) + Je * ne * (1 - ne)
+            m22 = (M1 + M2) * R**2 + p.wheel_inertia + J3 * n3**2 + Je * ne**2
+            mrho = M1 * rho1  # first moment of the moving-CoG mass about O
+            mass = M1 + M2
+            damping = p.bearing_damping
         else:
             # Paper eq. (14): the whole mass M at the system CoG distance rho, rotors on the wheel.
-            M = M1 + M2
+            mass = M1 + M2
             rho = p.system_cog_distance
-            self._m11 = M * rho**2 + p.body_inertia
-            self._m12c = 0.0
-            self._m22 = M * R**2 + p.wheel_inertia + J3 * n3**2 + Je * ne**2
-            self._mrho = M * rho  # = M1 * rho1
-            self._mass = M
-            self._damping = 0.0
-        self._m12s = self._mrho * R  # m12 = m12c - mrho * R * sin(phi)
-        self._gravity_moment = self._mrho * g  # f1 gravity term = mrho * g * cos(phi)
-        self._weight = self._mass * g
-        self._energy_floor = self._mrho * g  # V = mrho * g * (1 - sin(phi)) >= 0
+            m11 = mass * rho**2 + p.body_inertia
+            m12c = 0.0
+            m22 = mass * R**2 + p.wheel_inertia + J3 * n3**2 + Je * ne**2
+            mrho = mass * rho  # = M1 * rho1
+            damping = 0.0
+        #: The coefficients of the equations (see :class:`Coefficients`).
+        self.c = Coefficients(
+            full=full, alpha=p.body_cog_angle, R=R, ne=ne, s=s, drag=kS, m11=m11, m12c=m12c,
+            m22=m22, mrho=mrho, mass=mass, damping=damping,
+            m12s=mrho * R,  # m12 = m12c - mrho * R * sin(phi)
+            gravity_moment=mrho * g,  # f1 gravity term; V = mrho * g * (1 - sin(phi)) >= 0
+            weight=mass * g)
 
     # ------------------------------------------------------------------ public API
 
@@ -154,9 +161,7 @@ class MonowheelModel:
 
         In the paper variant the rotors are geared to the wheel alone: ne * theta2_dot.
         """
-        if self._full:
-            return self._ne * (state[3] - state[2])
-        return self._ne * state[3]
+        return engine_speed(self.c, state)
 
     def accelerations(self, state: Sequence[float], engine_torque: float,
                       brake_torque: float = 0.0) -> tuple[float, float]:
@@ -186,14 +191,14 @@ class MonowheelModel:
         w1, w2 = x[2], x[3]
         fx, fy = self._contact(x, a1, a2)
         rel = w2 - w1
-        if self._full:
-            engine_power = ce * self._ne * rel
+        if self.c.full:
+            engine_power = ce * self.c.ne * rel
             brake_power = -brake * rel
-            damping_power = -self._damping * rel * rel
+            damping_power = -self.c.damping * rel * rel
             rolling_power = -rr * w2
         else:
             # Paper variant: brake and rolling resistance are one wheel couple; split it back.
-            engine_power = ce * self._ne * w2
+            engine_power = ce * self.c.ne * w2
             # (At rest the split is indeterminate but the powers are zero anyway.)
             brake_share = math.copysign(min(cb, abs(rr)), rr)
             brake_power = -brake_share * w2
@@ -201,8 +206,8 @@ class MonowheelModel:
             rr -= brake_share
             rolling_power = -rr * w2
             brake = brake_share
-        v = self._R * w2
-        drag_power = -self._kS * abs(v) ** 3
+        v = self.c.R * w2
+        drag_power = -self.c.drag * abs(v) ** 3
         return Evaluation(a1, a2, fx, fy, rr, brake, mode, engine_power, brake_power,
                           damping_power, rolling_power, drag_power)
 
@@ -217,16 +222,17 @@ class MonowheelModel:
     def energy(self, state: Sequence[float]) -> float:
         """Kinetic plus potential energy [J]; potential is zero with the CoG at its lowest."""
         th1, _, w1, w2 = self.check_state(state)
-        phi = self._alpha + th1
-        m12 = self._m12c - self._m12s * math.sin(phi)
-        kinetic = 0.5 * (self._m11 * w1 * w1 + 2.0 * m12 * w1 * w2 + self._m22 * w2 * w2)
-        return kinetic + self._energy_floor * (1.0 - math.sin(phi))
+        phi = self.c.alpha + th1
+        m12 = self.c.m12c - self.c.m12s * math.sin(phi)
+        kinetic = 0.5 * (self.c.m11 * w1 * w1 + 2.0 * m12 * w1 * w2 + self.c.m22 * w2 * w2)
+        return kinetic + self.c.gravity_moment * (1.0 - math.sin(phi))
 
     def normal_force(self, state: Sequence[float], theta1_ddot: float) -> float:
         """Return the normal force Fy [N] for a frame acceleration (vertical momentum balance)."""
-        phi = self._alpha + state[0]
+        phi = self.c.alpha + state[0]
         w1 = state[2]
-        return self._weight + self._mrho * (math.sin(phi) * w1 * w1 - math.cos(phi) * theta1_ddot)
+        c = self.c
+        return c.weight + c.mrho * (math.sin(phi) * w1 * w1 - math.cos(phi) * theta1_ddot)
 
     # ------------------------------------------------------------------ validation
 
@@ -268,157 +274,110 @@ class MonowheelModel:
 
     # ------------------------------------------------------------------ the equations
 
-    def _terms(self, x: State, ce: float) -> tuple[float, float, float, float, float]:
-        """Return m12, f1, f2 (without brake and rolling resistance), Fy0 and Fy1 at ``x``."""
-        return terms(self, x[0], x[2], x[3], ce, math.sin, math.cos)
-
     def solve(self, x: State, ce: float, cb: float,
               mode: Mode) -> tuple[float, float, float, float, float]:
-        """Accelerations and couples in a given contact mode (no validation; internal use).
-
-        Returns (theta1_ddot, theta2_ddot, rolling_couple, brake_couple, rolling_limit), the
-        couples with the signs documented on :class:`Evaluation`. For a stuck element the couple
-        is the reaction that keeps its velocity constant; ``rolling_limit`` is the largest
-        rolling couple at this instant, s * Fy (plus Cb in the paper variant).
-        """
-        m12, f1, f2, fy0, fy1 = terms(self, x[0], x[2], x[3], ce, math.sin, math.cos)
-        sr, sb = mode
-        if self._full:
-            extra = 0.0
-            if cb > 0.0:
-                bslip = cb * sb  # 0 when stuck; the reaction is solved for below
-            else:
-                bslip, sb = 0.0, 1  # no brake element
-        else:
-            # Paper variant: the brake is merged into the wheel couple (extra limit cb).
-            extra, bslip, sb = cb, 0.0, 1
-        if sr != 0 and sb != 0:
-            return slipping(self, m12, f1, f2, fy0, fy1, sr, bslip, extra)
-        if sb != 0:
-            return wheel_stuck(self, m12, f1, f2, fy0, fy1, bslip, extra)
-        if sr != 0:
-            return brake_stuck(self, m12, f1, f2, fy0, fy1, sr, extra)
-        return both_stuck(self, f1, f2, fy0, extra)
+        """Accelerations and couples in a given contact mode (no validation; see :func:`solve`)."""
+        return solve(self.c, x, ce, cb, mode)
 
     def mode_at(self, x: State, ce: float, cb: float) -> Mode:
-        """Return the contact mode at a state: slipping where an element moves, else stick or slip.
-
-        For an element at rest (its velocity exactly zero) the first consistent choice among
-        stick, +slip and -slip is taken: stick when the reaction it needs is within its limit,
-        otherwise slip in the direction the other forces drive it.
-        """
-        w1, w2 = x[2], x[3]
-        brake_on = self._full and cb > 0.0
-        if w2 != 0.0 and (w2 != w1 or not brake_on):
-            # Fast path (the usual case, every step): both elements are moving.
-            return (1 if w2 > 0.0 else -1), (1 if w2 > w1 else -1)
-        rolling_on = self._s > 0.0 or (not self._full and cb > 0.0)
-        ur = w2
-        ub = w2 - w1
-        cand_r: tuple[int, ...] = (_sign(ur),) if ur != 0.0 or not rolling_on else (0, 1, -1)
-        if not rolling_on and ur == 0.0:
-            cand_r = (1,)  # no rolling couple at all: its sign is irrelevant
-        cand_b: tuple[int, ...] = (_sign(ub),) if ub != 0.0 or not brake_on else (0, 1, -1)
-        if len(cand_r) == 1 and len(cand_b) == 1:
-            return cand_r[0], cand_b[0]
-        for sr in cand_r:
-            for sb in cand_b:
-                if self.mode_consistent(x, ce, cb, (sr, sb)):
-                    return sr, sb
-        return cand_r[0], cand_b[0]  # unreachable for physical parameters; stick preferred
+        """Return the contact mode at a state (see :func:`mode_at`)."""
+        return mode_at(self.c, x, ce, cb)
 
     def mode_consistent(self, x: State, ce: float, cb: float, mode: Mode) -> bool:
-        """Return True if ``mode`` is consistent at ``x``.
-
-        Consistent: stuck reactions within their limits, elements slipping from rest
-        accelerating in their slip direction.
-        """
-        a1, a2, rr, brake, limit = self.solve(x, ce, cb, mode)
-        return self.guard(x, cb, mode, a1, a2, rr, brake, limit) >= 0.0
+        """Return True if ``mode`` is consistent at ``x`` (see :func:`mode_consistent`)."""
+        return mode_consistent(self.c, x, ce, cb, mode)
 
     def guard(self, x: State, cb: float, mode: Mode, a1: float, a2: float, rr: float,
               brake: float, rolling_limit: float) -> float:
-        """Smallest margin of the mode's validity conditions at ``x`` (>= 0: still valid).
-
-        Slipping element: its velocity times the slip sign (or, at rest, its acceleration).
-        Stuck element: its limit minus the magnitude of its reaction.
-        """
-        sr, sb = mode
-        margin = math.inf
-        rolling_on = self._s > 0.0 or (not self._full and cb > 0.0)
-        if rolling_on:
-            if sr == 0:
-                margin = min(margin, rolling_limit - abs(rr))
-            else:
-                margin = min(margin, sr * (x[3] if x[3] != 0.0 else a2))
-        if self._full and cb > 0.0:
-            if sb == 0:
-                margin = min(margin, cb - abs(brake))
-            else:
-                ub = x[3] - x[2]
-                margin = min(margin, sb * (ub if ub != 0.0 else a2 - a1))
-        return margin
+        """Smallest margin of the mode's validity conditions at ``x`` (see :func:`guard`)."""
+        return guard(self.c, x, cb, mode, a1, a2, rr, brake, rolling_limit)
 
     def _contact(self, x: State, a1: float, a2: float) -> tuple[float, float]:
         """Contact forces from the momentum of the whole system (moving-CoG mass mrho)."""
         th1, _, w1, w2 = x
-        phi = self._alpha + th1
+        phi = self.c.alpha + th1
         sphi, cphi = math.sin(phi), math.cos(phi)
-        v = self._R * w2
+        v = self.c.R * w2
         # Horizontal: Fx - drag = M2 * xO'' + M1 * xG1''  (xO = R theta2, O at constant height).
-        fx = (self._mass * self._R * a2 - self._mrho * (sphi * a1 + cphi * w1 * w1)
-              + self._kS * v * abs(v))
+        fx = (self.c.mass * self.c.R * a2 - self.c.mrho * (sphi * a1 + cphi * w1 * w1)
+              + self.c.drag * v * abs(v))
         # Vertical: Fy - (M1 + M2) g = M1 * yG1''.
-        fy = self._weight + self._mrho * (sphi * w1 * w1 - cphi * a1)
+        fy = self.c.weight + self.c.mrho * (sphi * w1 * w1 - cphi * a1)
         return fx, fy
 
 
 # ---------------------------------------------------------------------- the equations
-# Written once, for floats (MonowheelModel, with math.sin/cos) and for numpy arrays of many
-# vehicles (monowheel_sim.model.batch, with np.sin/cos): ``c`` is anything with the model's
-# coefficient attributes (_alpha, _m11, ...), floats or arrays alike.
+# Plain functions of the coefficients ``c`` and floats, written once for two callers: the
+# scalar model above (CPython) and the batch integrator (monowheel_sim.model.batch), which
+# compiles these very functions with numba. Hence only floats, ints, tuples and math here;
+# each function runs four or more times per RK4 step: locals over attribute look-ups, on purpose.
 
 
-def terms(c: Any, th1: Any, w1: Any, w2: Any, ce: Any, sin: Any, cos: Any) -> tuple[Any, ...]:
+class Coefficients(NamedTuple):
+    """Constant coefficients of one vehicle's equations of motion (SI units).
+
+    Computed from the parameters by :class:`MonowheelModel` (``model.c``); every symbol is
+    derived in ``docs/model.md``. The mass matrix is [[m11, m12], [m12, m22]] with
+    m12 = m12c - m12s * sin(phi), phi = alpha + theta1.
+    """
+
+    full: bool  #: True for the "full" variant, False for "paper"
+    alpha: float  #: body_cog_angle [rad]
+    R: float  #: wheel radius [m]
+    ne: float  #: engine-to-wheel gear ratio [-]
+    s: float  #: rolling-resistance length [m]
+    drag: float  #: air_drag_coefficient, k * S [kg/m]
+    m11: float  #: frame-row inertia [kg m^2]
+    m12c: float  #: constant part of m12 (drivetrain rotors) [kg m^2]
+    m22: float  #: wheel-row inertia [kg m^2]
+    mrho: float  #: first moment of the moving-CoG mass about the wheel centre [kg m]
+    mass: float  #: total mass [kg]
+    damping: float  #: bearing damping [N m s/rad]
+    m12s: float  #: mrho * R [kg m^2]
+    gravity_moment: float  #: mrho * g [N m]
+    weight: float  #: mass * g [N]
+
+
+def terms(c: Coefficients, th1: float, w1: float, w2: float,
+          ce: float) -> tuple[float, float, float, float, float]:
     """Return m12, f1, f2 (without brake and rolling resistance), Fy0 and Fy1.
 
-    The normal force is Fy = Fy0 + Fy1 * theta1_ddot (linear in the frame acceleration). This
-    runs four times per RK4 step: locals instead of attribute look-ups, on purpose.
+    The normal force is Fy = Fy0 + Fy1 * theta1_ddot (linear in the frame acceleration).
     """
-    phi = c._alpha + th1
-    sphi = sin(phi)
-    cphi = cos(phi)
-    m12s = c._m12s
-    m12 = c._m12c - m12s * sphi
-    R = c._R
+    phi = c.alpha + th1
+    sphi = math.sin(phi)
+    cphi = math.cos(phi)
+    m12s = c.m12s
+    m12 = c.m12c - m12s * sphi
+    R = c.R
     v = R * w2
     # Gravity on the inner body: -dV/dtheta1 with V = mrho * g * (1 - sin(phi)).
-    f1 = c._gravity_moment * cphi
+    f1 = c.gravity_moment * cphi
     # Velocity product of Lagrange's equation for theta2: -d(m12)/dtheta1 * theta1_dot^2
     # (the theta1_dot * theta2_dot products cancel in both equations).
     # Air drag k*S*v|v| at the wheel centre, lever R about the axle's virtual displacement.
-    f2 = m12s * cphi * w1 * w1 - c._kS * R * v * abs(v)
-    torque = c._ne * ce
-    if c._full:
+    f2 = m12s * cphi * w1 * w1 - c.drag * R * v * abs(v)
+    torque = c.ne * ce
+    if c.full:
         # Engine couple between frame and engine shaft: +ne*Ce on the wheel, the reaction on
         # the frame (which the paper omits).
         # Bearing damping, an internal couple: drags the frame along with the wheel.
-        d = c._damping * (w2 - w1)
-        mrho = c._mrho
+        d = c.damping * (w2 - w1)
+        mrho = c.mrho
         return (m12, f1 - torque + d, f2 + torque - d,
-                c._weight + mrho * sphi * w1 * w1, -mrho * cphi)
+                c.weight + mrho * sphi * w1 * w1, -mrho * cphi)
     # Paper: engine couple on the wheel only; Crr = s * M * g, a constant normal force.
-    return m12, f1, f2 + torque, c._weight + 0.0 * f1, 0.0 * f1
+    return m12, f1, f2 + torque, c.weight, 0.0
 
 
-def slipping(c: Any, m12: Any, f1: Any, f2: Any, fy0: Any, fy1: Any, sr: Any, bslip: Any,
-             extra: Any) -> tuple[Any, ...]:
+def slipping(c: Coefficients, m12: float, f1: float, f2: float, fy0: float, fy1: float,
+             sr: int, bslip: float, extra: float) -> tuple[float, float, float, float, float]:
     """Both elements slipping: rolling couple sr * (s * Fy + extra), Fy linear in theta1''.
 
     Moving the Fy term to the left gives a non-symmetric 2x2 system, solved by Cramer's rule.
     Returns (theta1'', theta2'', rolling couple, brake couple, rolling limit).
     """
-    m11, m22, s = c._m11, c._m22, c._s
+    m11, m22, s = c.m11, c.m22, c.s
     a21 = m12 + sr * s * fy1
     b1 = f1 + bslip
     b2 = f2 - bslip - sr * (s * fy0 + extra)
@@ -428,27 +387,131 @@ def slipping(c: Any, m12: Any, f1: Any, f2: Any, fy0: Any, fy1: Any, sr: Any, bs
     return a1, (m11 * b2 - a21 * b1) / det, sr * limit, bslip, limit
 
 
-def wheel_stuck(c: Any, m12: Any, f1: Any, f2: Any, fy0: Any, fy1: Any, bslip: Any,
-                extra: Any) -> tuple[Any, ...]:
+def wheel_stuck(c: Coefficients, m12: float, f1: float, f2: float, fy0: float, fy1: float,
+                bslip: float, extra: float) -> tuple[float, float, float, float, float]:
     """Wheel stuck (theta2'' = 0): the rolling couple is the reaction (same returns)."""
-    a1 = (f1 + bslip) / c._m11
-    return a1, 0.0 * a1, f2 - bslip - m12 * a1, bslip, c._s * (fy0 + fy1 * a1) + extra
+    a1 = (f1 + bslip) / c.m11
+    return a1, 0.0, f2 - bslip - m12 * a1, bslip, c.s * (fy0 + fy1 * a1) + extra
 
 
-def brake_stuck(c: Any, m12: Any, f1: Any, f2: Any, fy0: Any, fy1: Any, sr: Any,
-                extra: Any) -> tuple[Any, ...]:
+def brake_stuck(c: Coefficients, m12: float, f1: float, f2: float, fy0: float, fy1: float,
+                sr: int, extra: float) -> tuple[float, float, float, float, float]:
     """Brake stuck: frame and wheel accelerate together; the sum of the rows drops B."""
-    s = c._s
-    a = (f1 + f2 - sr * (s * fy0 + extra)) / (c._m11 + 2.0 * m12 + c._m22 + sr * s * fy1)
+    s = c.s
+    a = (f1 + f2 - sr * (s * fy0 + extra)) / (c.m11 + 2.0 * m12 + c.m22 + sr * s * fy1)
     limit = s * (fy0 + fy1 * a) + extra
-    return a, a, sr * limit, (c._m11 + m12) * a - f1, limit
+    return a, a, sr * limit, (c.m11 + m12) * a - f1, limit
 
 
-def both_stuck(c: Any, f1: Any, f2: Any, fy0: Any, extra: Any) -> tuple[Any, ...]:
+def both_stuck(c: Coefficients, f1: float, f2: float, fy0: float,
+               extra: float) -> tuple[float, float, float, float, float]:
     """Both stuck: at rest relative to the ground; two reactions."""
-    zero = 0.0 * f1
-    return zero, zero, f1 + f2, -f1, c._s * fy0 + extra
+    return 0.0, 0.0, f1 + f2, -f1, c.s * fy0 + extra
 
 
-def _sign(v: float) -> int:
-    return 1 if v > 0.0 else -1
+def solve(c: Coefficients, x: State, ce: float, cb: float,
+          mode: Mode) -> tuple[float, float, float, float, float]:
+    """Accelerations and couples in a given contact mode (no validation; internal use).
+
+    Returns (theta1_ddot, theta2_ddot, rolling_couple, brake_couple, rolling_limit), the
+    couples with the signs documented on :class:`Evaluation`. For a stuck element the couple
+    is the reaction that keeps its velocity constant; ``rolling_limit`` is the largest
+    rolling couple at this instant, s * Fy (plus Cb in the paper variant).
+    """
+    m12, f1, f2, fy0, fy1 = terms(c, x[0], x[2], x[3], ce)
+    sr, sb = mode
+    if c.full:
+        extra = 0.0
+        if cb > 0.0:
+            bslip = cb * sb  # 0 when stuck; the reaction is solved for below
+        else:
+            bslip, sb = 0.0, 1  # no brake element
+    else:
+        # Paper variant: the brake is merged into the wheel couple (extra limit cb).
+        extra, bslip, sb = cb, 0.0, 1
+    if sr != 0 and sb != 0:
+        return slipping(c, m12, f1, f2, fy0, fy1, sr, bslip, extra)
+    if sb != 0:
+        return wheel_stuck(c, m12, f1, f2, fy0, fy1, bslip, extra)
+    if sr != 0:
+        return brake_stuck(c, m12, f1, f2, fy0, fy1, sr, extra)
+    return both_stuck(c, f1, f2, fy0, extra)
+
+
+def engine_speed(c: Coefficients, x: Sequence[float]) -> float:
+    """Engine shaft speed relative to the frame [rad/s] (see MonowheelModel.engine_speed)."""
+    if c.full:
+        return c.ne * (x[3] - x[2])
+    return c.ne * x[3]
+
+
+def _candidate(k: int) -> int:
+    """Return the k-th mode tried for an element at rest: stick, +slip, -slip."""
+    return 0 if k == 0 else (1 if k == 1 else -1)
+
+
+def mode_at(c: Coefficients, x: State, ce: float, cb: float) -> Mode:
+    """Return the contact mode at a state: slipping where an element moves, else stick or slip.
+
+    For an element at rest (its velocity exactly zero) the first consistent choice among
+    stick, +slip and -slip is taken: stick when the reaction it needs is within its limit,
+    otherwise slip in the direction the other forces drive it.
+    """
+    w1, w2 = x[2], x[3]
+    brake_on = c.full and cb > 0.0
+    sr0 = 1 if w2 > 0.0 else -1
+    sb0 = 1 if w2 > w1 else -1
+    if w2 != 0.0 and (w2 != w1 or not brake_on):
+        return sr0, sb0  # fast path (the usual case, every step): both elements are moving
+    rolling_on = c.s > 0.0 or (not c.full and cb > 0.0)
+    if not rolling_on and w2 == 0.0:
+        sr0 = 1  # no rolling couple at all: its sign is irrelevant
+    rest_r = rolling_on and w2 == 0.0
+    rest_b = brake_on and w2 == w1
+    if not (rest_r or rest_b):
+        return sr0, sb0
+    for i in range(3 if rest_r else 1):
+        sr = _candidate(i) if rest_r else sr0
+        for j in range(3 if rest_b else 1):
+            sb = _candidate(j) if rest_b else sb0
+            if mode_consistent(c, x, ce, cb, (sr, sb)):
+                return sr, sb
+    # Unreachable for physical parameters: stick preferred.
+    return (0 if rest_r else sr0), (0 if rest_b else sb0)
+
+
+def mode_consistent(c: Coefficients, x: State, ce: float, cb: float, mode: Mode) -> bool:
+    """Return True if ``mode`` is consistent at ``x``.
+
+    Consistent: stuck reactions within their limits, elements slipping from rest
+    accelerating in their slip direction.
+    """
+    a1, a2, rr, brake, limit = solve(c, x, ce, cb, mode)
+    return guard(c, x, cb, mode, a1, a2, rr, brake, limit) >= 0.0
+
+
+def guard(c: Coefficients, x: State, cb: float, mode: Mode, a1: float, a2: float, rr: float,
+          brake: float, rolling_limit: float) -> float:
+    """Smallest margin of the mode's validity conditions at ``x`` (>= 0: still valid).
+
+    Slipping element: its velocity times the slip sign (or, at rest, its acceleration).
+    Stuck element: its limit minus the magnitude of its reaction.
+    """
+    sr, sb = mode
+    margin = math.inf
+    if c.s > 0.0 or (not c.full and cb > 0.0):  # a rolling element
+        if sr == 0:
+            margin = min(margin, rolling_limit - abs(rr))
+        else:
+            margin = min(margin, sr * (x[3] if x[3] != 0.0 else a2))
+    if c.full and cb > 0.0:  # a brake element
+        if sb == 0:
+            margin = min(margin, cb - abs(brake))
+        else:
+            ub = x[3] - x[2]
+            margin = min(margin, sb * (ub if ub != 0.0 else a2 - a1))
+    return margin
+
+
+# At the end: the integrator imports the equations above (a cycle this order resolves).
+from . import integrator  # noqa: E402

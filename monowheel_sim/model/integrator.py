@@ -1,5 +1,16 @@
 # Copyright 2026 monowheel_sim developers
-# SPDX-License-Identifier: Apache-2.0
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
 """Fixed-step integration: classical RK4 with exact stick/slip events.
 
 Inputs are held constant over a step. Within a step the contact mode (which Coulomb elements
@@ -15,7 +26,6 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from functools import partial
 import math
 from typing import TYPE_CHECKING
 
@@ -23,12 +33,13 @@ import numpy as np
 import numpy.typing as npt
 
 from .actuators import limit_couples
+from .dynamics import Coefficients, Mode, State, guard, mode_at, solve
 from .errors import InputError
 
 if TYPE_CHECKING:
-    from .dynamics import Mode, MonowheelModel, State
+    from .dynamics import MonowheelModel
 
-__all__ = ['SimulationResult', 'advance', 'simulate', 'step']
+__all__ = ['SimulationResult', 'advance', 'advance_vehicle', 'simulate', 'step']
 
 #: Most mode changes handled inside one step; beyond it the step finishes in the current mode
 #: (guards against an endless stick-slip cycle at a degenerate state).
@@ -37,18 +48,17 @@ MAX_EVENTS_PER_STEP = 8
 Profile = float | Callable[[float], float]
 
 
-def _rk4(model: MonowheelModel, x: State, ce: float, cb: float, mode: Mode, h: float) -> State:
+def _rk4(c: Coefficients, x: State, ce: float, cb: float, mode: Mode, h: float) -> State:
     """One classical RK4 step of length h in a fixed contact mode."""
-    solve = model.solve
     th1, th2, w1, w2 = x
-    a1, b1, _, _, _ = solve(x, ce, cb, mode)
+    a1, b1, _, _, _ = solve(c, x, ce, cb, mode)
     hh = 0.5 * h
     x2 = (th1 + hh * w1, th2 + hh * w2, w1 + hh * a1, w2 + hh * b1)
-    a2, b2, _, _, _ = solve(x2, ce, cb, mode)
+    a2, b2, _, _, _ = solve(c, x2, ce, cb, mode)
     x3 = (th1 + hh * x2[2], th2 + hh * x2[3], w1 + hh * a2, w2 + hh * b2)
-    a3, b3, _, _, _ = solve(x3, ce, cb, mode)
+    a3, b3, _, _, _ = solve(c, x3, ce, cb, mode)
     x4 = (th1 + h * x3[2], th2 + h * x3[3], w1 + h * a3, w2 + h * b3)
-    a4, b4, _, _, _ = solve(x4, ce, cb, mode)
+    a4, b4, _, _, _ = solve(c, x4, ce, cb, mode)
     h6 = h / 6.0
     return (th1 + h6 * (w1 + 2.0 * x2[2] + 2.0 * x3[2] + x4[2]),
             th2 + h6 * (w2 + 2.0 * x2[3] + 2.0 * x3[3] + x4[3]),
@@ -56,22 +66,20 @@ def _rk4(model: MonowheelModel, x: State, ce: float, cb: float, mode: Mode, h: f
             w2 + h6 * (b1 + 2.0 * b2 + 2.0 * b3 + b4))
 
 
-def _margin(model: MonowheelModel, x: State, ce: float, cb: float, mode: Mode) -> float:
-    if 0 not in mode and x[3] != 0.0 and x[3] != x[2]:
+def _margin(c: Coefficients, x: State, ce: float, cb: float, mode: Mode) -> float:
+    if mode[0] != 0 and mode[1] != 0 and x[3] != 0.0 and x[3] != x[2]:
         # Only slipping elements away from rest: the margin is their velocity, no solve needed.
-        return model.guard(x, cb, mode, 0.0, 0.0, 0.0, 0.0, 0.0)
-    return model.guard(x, cb, mode, *model.solve(x, ce, cb, mode))
+        return guard(c, x, cb, mode, 0.0, 0.0, 0.0, 0.0, 0.0)
+    a1, a2, rr, brake, limit = solve(c, x, ce, cb, mode)
+    return guard(c, x, cb, mode, a1, a2, rr, brake, limit)
 
 
-def _margin_after(model: MonowheelModel, x: State, ce: float, cb: float, mode: Mode,
-                  h: float) -> float:
-    return _margin(model, _rk4(model, x, ce, cb, mode, h), ce, cb, mode)
+def _locate(c: Coefficients, x: State, ce: float, cb: float, mode: Mode, g_lo: float,
+            hi: float, g_hi: float) -> float:
+    """Return h in (0, hi] just past the first zero of the margin after an RK4 step of h.
 
-
-def _locate(g: Callable[[float], float], g_lo: float, hi: float, g_hi: float) -> float:
-    """Return h in (0, hi] just past the first zero of g, given g(0) = g_lo >= 0 > g_hi = g(hi).
-
-    Illinois regula falsi keeping the bracket, so the result is always on the violated side.
+    Given the margin g(0) = g_lo >= 0 > g_hi = g(hi). Illinois regula falsi keeping the
+    bracket, so the result is always on the violated side.
     """
     lo = 0.0
     tol = max(1e-13 * hi, 1e-16)
@@ -83,7 +91,7 @@ def _locate(g: Callable[[float], float], g_lo: float, hi: float, g_hi: float) ->
         mid = lo + (hi - lo) * (g_lo / denom) if denom > 0.0 else 0.5 * (lo + hi)
         if not lo < mid < hi:
             mid = 0.5 * (lo + hi)
-        g_mid = g(mid)
+        g_mid = _margin(c, _rk4(c, x, ce, cb, mode, mid), ce, cb, mode)
         if g_mid >= 0.0:
             lo, g_lo = mid, g_mid
             if side == -1:
@@ -129,7 +137,7 @@ def step(model: MonowheelModel, state: Sequence[float], engine_torque: float,
     x = model.check_state(state)
     ce, cb = model.check_inputs(engine_torque, brake_torque)
     _check_dt(dt)
-    return advance(model, x, ce, cb, float(dt))
+    return advance_vehicle(model.c, x, ce, cb, float(dt))
 
 
 def advance(model: MonowheelModel, x: State, ce: float, cb: float, dt: float) -> State:
@@ -139,22 +147,31 @@ def advance(model: MonowheelModel, x: State, ce: float, cb: float, dt: float) ->
     ``dt > 0`` (the sim node's stepper, which validates every command once on arrival, runs a
     thousand of these per sim second).
     """
+    return advance_vehicle(model.c, x, ce, cb, dt)
+
+
+def advance_vehicle(c: Coefficients, x: State, ce: float, cb: float, dt: float) -> State:
+    """:func:`advance` for the coefficients ``c`` of a model (``model.c``).
+
+    The one implementation of the step, run by CPython for the scalar model and compiled by
+    numba for the batch integrator.
+    """
     left = dt
     for _ in range(MAX_EVENTS_PER_STEP):
-        mode = model.mode_at(x, ce, cb)
-        x_end = _rk4(model, x, ce, cb, mode, left)
-        g_end = _margin(model, x_end, ce, cb, mode)
+        mode = mode_at(c, x, ce, cb)
+        x_end = _rk4(c, x, ce, cb, mode, left)
+        g_end = _margin(c, x_end, ce, cb, mode)
         if g_end >= 0.0:
             return x_end
-        g_start = _margin(model, x, ce, cb, mode)
+        g_start = _margin(c, x, ce, cb, mode)
         if g_start < 0.0:
             return x_end  # no consistent mode at the start (degenerate): nothing to locate
-        h = _locate(partial(_margin_after, model, x, ce, cb, mode), g_start, left, g_end)
-        x = _snap(_rk4(model, x, ce, cb, mode, h), mode)
+        h = _locate(c, x, ce, cb, mode, g_start, left, g_end)
+        x = _snap(_rk4(c, x, ce, cb, mode, h), mode)
         left -= h
         if left <= 1e-15 * dt:
             return x
-    return _rk4(model, x, ce, cb, model.mode_at(x, ce, cb), left)
+    return _rk4(c, x, ce, cb, mode_at(c, x, ce, cb), left)
 
 
 @dataclass(frozen=True)

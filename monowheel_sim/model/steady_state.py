@@ -1,5 +1,16 @@
 # Copyright 2026 monowheel_sim developers
-# SPDX-License-Identifier: Apache-2.0
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
 """Closed-form steady states: cruise couple, frame tilt, the paper's eq. (24), top speed.
 
 Steady cruise means theta1 constant and theta2_dot = omega constant (v = R * omega > 0). Then
@@ -138,9 +149,9 @@ def overturn_limit(params: MonowheelParams) -> OverturnLimit:
     left out (they shift the limit by a couple of the order of s * M * g).
     """
     model = MonowheelModel(params)
-    m22 = model._m22
-    a = 1.0 + model._m12c / m22
-    b = model._m12s / m22
+    m22 = model.c.m22
+    a = 1.0 + model.c.m12c / m22
+    b = model.c.m12s / m22
     if not a > b:
         msg = 'the rotors couple frame and wheel so strongly that no quasi-static limit exists'
         raise ValueError(msg)

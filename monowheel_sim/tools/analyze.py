@@ -1,5 +1,16 @@
 # Copyright 2026 monowheel_sim developers
-# SPDX-License-Identifier: Apache-2.0
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
 """Design-study report of a vehicle: cruise couple, top speed, overturn and friction limits.
 
 ``analyze --params config/monowheel.yaml --out report/`` writes ``report.md`` and PNG figures:
@@ -17,6 +28,7 @@ from collections.abc import Sequence
 import math
 from pathlib import Path
 import sys
+import time
 
 import numpy as np
 
@@ -29,7 +41,13 @@ from ..model import (
     paper_min_cruise_torque,
     top_speed,
 )
-from ..model.analysis import brake_loop_speed, friction_limits, step_overturn_limit
+from ..model.analysis import (
+    ManoeuvreMap,
+    brake_loop_speed,
+    friction_limits,
+    manoeuvre_map,
+    step_overturn_limit,
+)
 
 __all__ = ['main', 'write_report']
 
@@ -85,9 +103,42 @@ def _figures(p: MonowheelParams, out: Path, v_top: float, sweep: tuple[str, str]
     return ['cruise.png', 'overturn_map.png']
 
 
+def _manoeuvre_figure(p: MonowheelParams, out: Path, sweep: tuple[str, str],
+                      grid: int) -> tuple[ManoeuvreMap, float]:
+    """Simulate the launch-and-stop map (batch) and write manoeuvre_map.png."""
+    import matplotlib
+
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+
+    x_name, y_name = sweep
+    x0, y0 = getattr(p, x_name), getattr(p, y_name)
+    start = time.perf_counter()
+    result = manoeuvre_map(p, x_name, np.linspace(0.5 * x0, 1.5 * x0, grid),
+                           y_name, np.linspace(0.5 * y0, 1.5 * y0, grid))
+    seconds = time.perf_counter() - start
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.5), sharey=True)
+    for ax, values, title in ((axes[0], result.forward, 'launch: peak forward tilt'),
+                              (axes[1], result.backward, 'stop: peak backward swing')):
+        mesh = ax.pcolormesh(result.xs, result.ys, np.degrees(values), shading='auto',
+                             vmin=0.0, vmax=180.0, cmap='viridis')
+        ax.contour(result.xs, result.ys, np.degrees(values), levels=[90.0], colors='w')
+        ax.plot([x0], [y0], 'w*', ms=12)
+        ax.set_title(title)
+        ax.set_xlabel(x_name)
+    axes[0].set_ylabel(y_name)
+    fig.colorbar(mesh, ax=axes, label='frame angle [deg] (white line: 90 deg, the rider loops)')
+    fig.suptitle(f'Ce = {result.engine_torque:g} N m for {result.launch:g} s, then '
+                 f'Cb = {result.brake_torque:g} N m to {result.duration:g} s '
+                 f'({grid} x {grid} vehicles, batch simulation)')
+    fig.savefig(out / 'manoeuvre_map.png', dpi=100)
+    plt.close(fig)
+    return result, seconds
+
+
 def write_report(p: MonowheelParams, out: Path, *, name: str,
                  sweep: tuple[str, str] = ('body_cog_distance', 'gear_ratio'),
-                 rounds: int = 3) -> Path:
+                 rounds: int = 3, grid: int = 41) -> Path:
     """Compute the analyses for vehicle ``p`` and write ``out/report.md`` with its figures."""
     out.mkdir(parents=True, exist_ok=True)
     v_top, v_top_paper = top_speed(p), top_speed(p, 'paper')
@@ -96,6 +147,11 @@ def write_report(p: MonowheelParams, out: Path, *, name: str,
     loop = brake_loop_speed(p, rounds=rounds)
     friction = friction_limits(p)
     figures = _figures(p, out, v_top, sweep)
+    manoeuvre, manoeuvre_seconds = _manoeuvre_figure(p, out, sweep, grid)
+    figures.append('manoeuvre_map.png')
+    me = int(np.argmin(np.abs(manoeuvre.xs - getattr(p, sweep[0]))))
+    my = int(np.argmin(np.abs(manoeuvre.ys - getattr(p, sweep[1]))))
+    looped = np.nan_to_num(np.maximum(manoeuvre.forward, manoeuvre.backward)) > math.pi / 2
     ne = p.engine_ratio
     lines = [
         f'# Design study: {name}',
@@ -135,6 +191,22 @@ def write_report(p: MonowheelParams, out: Path, *, name: str,
         '',
         '![overturn map](overturn_map.png)',
         '',
+        '## A launch and a stop over the design space',
+        '',
+        f'Every vehicle of a {grid} x {grid} grid of {sweep[0]} x {sweep[1]} (0.5 to 1.5 times '
+        f'this vehicle\'s values) starts from rest, drives with Ce = '
+        f'{manoeuvre.engine_torque:g} N m for {manoeuvre.launch:g} s, then brakes with Cb = '
+        f'{manoeuvre.brake_torque:g} N m until {manoeuvre.duration:g} s (dt = '
+        f'{manoeuvre.dt * 1e3:g} ms; {grid * grid} vehicles simulated together in '
+        f'{manoeuvre_seconds:.1f} s).',
+        '',
+        f'- This vehicle: peak forward tilt **{math.degrees(manoeuvre.forward[my, me]):.1f} '
+        f'deg**, peak backward swing **{math.degrees(manoeuvre.backward[my, me]):.1f} deg**.',
+        f'- {int(looped.sum())} of {int(np.isfinite(manoeuvre.forward).sum())} designs of the '
+        'grid loop the rider (frame past horizontal) in this manoeuvre.',
+        '',
+        '![manoeuvre map](manoeuvre_map.png)',
+        '',
         '## Friction and lift-off',
         '',
         f'- The tyre slides (|Fx| > mu Fy, mu = {p.friction_coefficient:g}) beyond a '
@@ -165,14 +237,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument('--rounds', type=int, default=3, choices=range(1, 6),
                         help='refinements of the simulated limits: each divides the bracket '
                         'by 11 (default: %(default)s)')
+    parser.add_argument('--grid', type=int, default=41, metavar='N',
+                        help='N x N vehicles for the simulated manoeuvre map, 2 to 400 '
+                        '(default: %(default)s)')
     args = parser.parse_args(argv)
+    if not 2 <= args.grid <= 400:
+        parser.error(f'--grid: must be between 2 and 400, got {args.grid}')
     try:
         p = load_vehicle(args.params) if args.params else MonowheelParams()
         for name in args.sweep:
             if name not in p.to_dict():
                 raise ParameterError(f'{name}: unknown vehicle parameter for --sweep')
         path = write_report(p, args.out, name=str(args.params or 'default vehicle'),
-                            sweep=tuple(args.sweep), rounds=args.rounds)
+                            sweep=tuple(args.sweep), rounds=args.rounds, grid=args.grid)
     except (ParameterError, ValueError) as exc:
         print(f'analyze: error: {exc}', file=sys.stderr)
         return 2

@@ -1,0 +1,44 @@
+# Copyright 2026 monowheel_sim developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""The benchmark scripts still run (tiny sizes; nothing here is timed or compared)."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+import subprocess
+import sys
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _run(script: str, *args: str) -> str:
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    result = subprocess.run([sys.executable, str(ROOT / 'bench' / script), *args], cwd=ROOT,
+                            env=env, capture_output=True, text=True, timeout=600, check=False)
+    assert result.returncode == 0, result.stdout + result.stderr
+    return result.stdout
+
+
+def test_bench_core_runs():
+    out = _run('bench_core.py', '--steps', '50', '--repeats', '1', '--sides', '3',
+               '--sweep-side', '3')
+    assert 'scalar step, moving' in out and 'vehicle-steps/s' in out
+    assert 'design sweep, 3 x 3 vehicles' in out
+
+
+def test_bench_peers_runs_without_mujoco():
+    out = _run('bench_peers.py', '--duration', '0.2', '--batch-sizes', '4', '--repeats', '1',
+               '--skip-mujoco', '--skip-fine-rk4')
+    assert 'DOP853' in out and 'no-slip drift' in out
