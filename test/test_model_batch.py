@@ -114,6 +114,10 @@ def test_constant_and_array_couples_take_the_one_call_path_with_the_same_result(
                             every=50)
     assert np.array_equal(held.state, called.state)
     assert held.state[-1, 0, 3] > 0.0 > held.state[-1, 1, 3]
+    # Mixed: a held per-vehicle array with a shared function of time.
+    mixed = simulate_batch(batch, 0.5, engine_torque=np.array([1.0, -1.0]),
+                           brake_torque=lambda t: 0.0, every=50)
+    assert np.array_equal(held.state, mixed.state)
 
 
 def test_kernels_run_compiled_and_the_python_fallback_agrees(monkeypatch):

@@ -135,14 +135,12 @@ def _check_state(state: npt.ArrayLike, n: int) -> Array:
     return x
 
 
-def _check_couples(engine_torque: npt.ArrayLike, brake_torque: npt.ArrayLike, n: int,
-                   rows: int | None = None) -> tuple[Array, Array]:
-    """Validate couples: (n,), or (rows, n) per step returned transposed as (n, rows)."""
-    shape = (n,) if rows is None else (rows, n)
+def _check_couples(engine_torque: npt.ArrayLike, brake_torque: npt.ArrayLike,
+                   n: int) -> tuple[Array, Array]:
+    """Validate couples of one step: numbers or arrays (n,); returned as (n,) arrays."""
     try:
-        # Writable C-ordered copies (the kernel is compiled for exactly one array type), one
-        # vehicle's steps contiguous (the kernel runs each vehicle through all its steps).
-        ce, cb = (np.array(np.broadcast_to(np.asarray(v, dtype=float), shape).T, order='C')
+        # Writable C-ordered copies: the kernel is compiled for exactly one array type.
+        ce, cb = (np.array(np.broadcast_to(np.asarray(v, dtype=float), (n,)), order='C')
                   for v in (engine_torque, brake_torque))
     except (TypeError, ValueError) as exc:
         msg = f'engine_torque, brake_torque: must be numbers or arrays of shape ({n},): {exc}'
@@ -151,6 +149,29 @@ def _check_couples(engine_torque: npt.ArrayLike, brake_torque: npt.ArrayLike, n:
         msg = 'engine_torque, brake_torque: must be finite, and brake_torque >= 0 N m'
         raise InputError(msg)
     return ce, cb
+
+
+def _sample(profile: Profile, ks: range, dt: float, n: int, name: str) -> Array:
+    """Couples of steps ``ks`` as the kernel takes them: (1, K) if shared, else (n, K)."""
+    if not callable(profile):
+        values = [np.asarray(profile, dtype=float)]
+        held = True
+    else:
+        values = [np.asarray(profile(k * dt), dtype=float) for k in ks]
+        held = False
+    try:
+        if all(v.ndim == 0 for v in values):
+            out = np.array(values, dtype=float)[None, :]  # the same for every vehicle
+        else:
+            # One vehicle's steps contiguous: the kernel runs each vehicle through its steps.
+            out = np.array([np.broadcast_to(v, (n,)) for v in values], dtype=float).T.copy()
+    except (TypeError, ValueError) as exc:
+        msg = f'{name}: must be a number or an array of shape ({n},) at every step: {exc}'
+        raise InputError(msg) from exc
+    if not np.isfinite(out).all() or (name == 'brake_torque' and (out < 0.0).any()):
+        msg = 'engine_torque, brake_torque: must be finite, and brake_torque >= 0 N m'
+        raise InputError(msg)
+    return out if not held else out[:, :1]
 
 
 def _vehicle(full: bool, r: Array) -> Coefficients:
@@ -164,7 +185,9 @@ def _run(full: bool, coefficients: Array, limits: Array, x: Array, ce: Array, cb
          dt: float, steps: int, apply_limits: bool, first_step: int, n_steps: int,
          every: int, record: bool, samples: Array, envelope: Array) -> None:
     """Advance each vehicle (in parallel) through the steps of one chunk: the batch kernel."""
-    held = ce.shape[1] == 1
+    # A couple array is (N or 1, steps or 1): per vehicle or shared, per step or held.
+    e_vehicle, e_step = min(ce.shape[0] - 1, 1), min(ce.shape[1] - 1, 1)
+    b_vehicle, b_step = min(cb.shape[0] - 1, 1), min(cb.shape[1] - 1, 1)
     for i in prange(x.shape[0]):
         c = _vehicle(full, coefficients[i])
         s = (x[i, 0], x[i, 1], x[i, 2], x[i, 3])
@@ -174,8 +197,8 @@ def _run(full: bool, coefficients: Array, limits: Array, x: Array, ce: Array, cb
         # Steps to the next sample (no division per step); the last step is always kept.
         wait = every - first_step % every
         for k in range(steps):
-            row = 0 if held else k
-            e, b = ce[i, row], cb[i, row]
+            e = ce[i * e_vehicle, k * e_step]
+            b = cb[i * b_vehicle, k * b_step]
             if apply_limits:
                 e, b = limit_values(e, b, engine_speed(c, s), limits[i, 0], limits[i, 1],
                                     limits[i, 2])
@@ -274,22 +297,14 @@ def simulate_batch(model: BatchModel, duration: float, *, dt: float = 1e-3,
     envelope = np.stack([x, x])
     times = np.array([0.0] + [k * dt for k in range(every, n_steps + 1, every)]
                      + ([n_steps * dt] if n_steps % every else []))
-    if not (callable(engine_torque) or callable(brake_torque)):
-        # Constant couples: one kernel call for the whole run.
-        ce, cb = _check_couples(engine_torque, brake_torque, model.n, rows=1)
-        model.run(x, ce, cb, dt, steps=n_steps, apply_limits=apply_limits, first_step=0,
-                  n_steps=n_steps, every=every, samples=samples, envelope=envelope)
-        return BatchResult(times, samples, envelope[0], envelope[1])
-    ce_of = engine_torque if callable(engine_torque) else (lambda _t: engine_torque)
-    cb_of = brake_torque if callable(brake_torque) else (lambda _t: brake_torque)
-    chunk = max(1, _CHUNK // model.n)
+    # Couples given as functions of time are sampled a chunk of steps at a time; constant
+    # ones need a single kernel call for the whole run.
+    timed = callable(engine_torque) or callable(brake_torque)
+    chunk = max(1, _CHUNK // model.n) if timed else max(1, n_steps)
     for k0 in range(0, n_steps, chunk):
         ks = range(k0, min(n_steps, k0 + chunk))
-        ce, cb = _check_couples(np.array([np.broadcast_to(np.asarray(ce_of(k * dt), dtype=float),
-                                                          (model.n,)) for k in ks]),
-                                np.array([np.broadcast_to(np.asarray(cb_of(k * dt), dtype=float),
-                                                          (model.n,)) for k in ks]),
-                                model.n, rows=len(ks))
+        ce = _sample(engine_torque, ks, dt, model.n, 'engine_torque')
+        cb = _sample(brake_torque, ks, dt, model.n, 'brake_torque')
         model.run(x, ce, cb, dt, steps=len(ks), apply_limits=apply_limits, first_step=k0,
                   n_steps=n_steps, every=every, samples=samples, envelope=envelope)
     return BatchResult(times, samples, envelope[0], envelope[1])

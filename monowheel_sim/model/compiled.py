@@ -16,7 +16,7 @@
 The scalar model's equations and integrator (:mod:`.dynamics`, :mod:`.integrator`,
 :mod:`.actuators`) are plain Python functions of floats and tuples. Here they are registered
 with numba (``register_jitable``: still ordinary functions when CPython calls them), so that a
-kernel compiled with :func:`kernel` runs the very same code, compiled, for each vehicle of a
+:class:`Kernel` runs the very same code, compiled, for each vehicle of a
 batch, in parallel over the cores. Nothing is written twice: what the scalar model computes
 and what the batch computes come from one source (``test/test_model_batch.py`` checks they
 agree bit for bit).
@@ -147,7 +147,8 @@ def cache_dir(fn: Callable[..., Any]) -> Path:
 
     ``$MONOWHEEL_SIM_CACHE_DIR`` or ``$XDG_CACHE_HOME/monowheel_sim`` (default
     ``~/.cache/monowheel_sim``), then ``numba-<digest>`` of the numba version and the source
-    of every module the kernel runs. Delete it at will: the next call compiles again (~10 s).
+    of every module the kernel runs. Delete it at will: the next call compiles again (15 to
+    20 s).
     """
     import numba
 
@@ -155,5 +156,8 @@ def cache_dir(fn: Callable[..., Any]) -> Path:
         os.environ.get('XDG_CACHE_HOME') or os.path.expanduser('~/.cache'), 'monowheel_sim')
     digest = hashlib.sha256(numba.__version__.encode())
     for module in (*_JITABLE, inspect.getmodule(fn), sys.modules[__name__]):
-        digest.update(inspect.getsource(module).encode())
+        try:
+            digest.update(inspect.getsource(module).encode())
+        except (OSError, TypeError):  # no source installed: the compiled module instead
+            digest.update(Path(module.__file__ or '').read_bytes())
     return Path(base) / f'numba-{digest.hexdigest()[:16]}'
