@@ -112,12 +112,13 @@ class BatchModel:
              float(dt), 1, False, 0, 1, 1, False, unused, unused)
         return x
 
-    def run(self, state: Array, engine_torque: Array, brake_torque: Array, dt: float, *,
-            steps: int, apply_limits: bool, first_step: int, n_steps: int, every: int,
-            samples: Array, envelope: Array) -> None:
-        """Advance ``state`` (N, 4) in place over ``steps`` steps of ``dt`` [s] (internal).
+    def _advance_steps(self, state: Array, engine_torque: Array, brake_torque: Array,
+                       dt: float, *, steps: int, apply_limits: bool, first_step: int,
+                       n_steps: int, every: int, samples: Array, envelope: Array) -> None:
+        """Advance ``state`` (N, 4) in place over ``steps`` steps of ``dt`` [s].
 
-        ``engine_torque`` and ``brake_torque`` are (N, steps), or (N, 1) to hold them;
+        ``engine_torque`` and ``brake_torque`` are (N or 1, steps or 1): per vehicle or shared
+        by all, per step or held (see ``_sample``);
         step ``first_step + k + 1`` is stored into ``samples`` (m, N, 4) when it is a multiple
         of ``every`` (row (first_step + k + 1) // every) or the last of ``n_steps``;
         ``envelope`` (2, N, 4) is updated with the per-vehicle minimum and maximum over every
@@ -305,6 +306,7 @@ def simulate_batch(model: BatchModel, duration: float, *, dt: float = 1e-3,
         ks = range(k0, min(n_steps, k0 + chunk))
         ce = _sample(engine_torque, ks, dt, model.n, 'engine_torque')
         cb = _sample(brake_torque, ks, dt, model.n, 'brake_torque')
-        model.run(x, ce, cb, dt, steps=len(ks), apply_limits=apply_limits, first_step=k0,
-                  n_steps=n_steps, every=every, samples=samples, envelope=envelope)
+        model._advance_steps(x, ce, cb, dt, steps=len(ks), apply_limits=apply_limits,
+                             first_step=k0, n_steps=n_steps, every=every, samples=samples,
+                             envelope=envelope)
     return BatchResult(times, samples, envelope[0], envelope[1])
