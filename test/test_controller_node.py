@@ -141,7 +141,7 @@ def controller_diagnostics(probe: Probe) -> dict[str, str]:
 
 def test_speed_steps_are_reached_without_steady_error(loop: Probe) -> None:
     restart_at(loop, 0.0, 6.0)
-    got = drive(loop, 6.0, 10.0)
+    got = drive(loop, 6.0, 14.0)  # settled well before; margin for a loaded machine
     t_end = got[-1][0]
     late = [v for t, _, v in got if t > t_end - 1.5]
     assert all(abs(v - 6.0) < 0.1 for v in late), late

@@ -198,7 +198,8 @@ def write_report(p: MonowheelParams, out: Path, *, name: str,
         f'{manoeuvre.engine_torque:g} N m for {manoeuvre.launch:g} s, then brakes with Cb = '
         f'{manoeuvre.brake_torque:g} N m until {manoeuvre.duration:g} s (dt = '
         f'{manoeuvre.dt * 1e3:g} ms; {grid * grid} vehicles simulated together in '
-        f'{manoeuvre_seconds:.1f} s).',
+        f'{manoeuvre_seconds:.1f} s of wall time, which on the first run on a machine includes '
+        'compiling the batch kernel).',
         '',
         f'- This vehicle: peak forward tilt **{math.degrees(manoeuvre.forward[my, me]):.1f} '
         f'deg**, peak backward swing **{math.degrees(manoeuvre.backward[my, me]):.1f} deg**.',
