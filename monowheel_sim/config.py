@@ -37,7 +37,8 @@ from .model.errors import ParameterError
 from .model.params import PARAMETER_NAMES, PARAMETER_SPECS, MonowheelParams
 from .sim_options import SIM_OPTION_NAMES, SIM_OPTIONS
 
-__all__ = ['load_parameter_file', 'load_vehicle', 'render_parameter_file', 'vehicle_from_values']
+__all__ = ['load_parameter_file', 'load_vehicle', 'render_parameter_file', 'vehicle_from_values',
+           'yaml_scalar']
 
 DEFAULT_NODE = 'sim_node'
 
@@ -121,7 +122,8 @@ def _yaml_float(x: float) -> str:
     return text if any(c in text for c in '.eEn') else text + '.0'
 
 
-def _yaml_scalar(value: float | bool | str) -> str:
+def yaml_scalar(value: float | bool | str) -> str:
+    """Format a parameter value as a YAML scalar that reads back as the same type and value."""
     if isinstance(value, bool):
         return 'true' if value else 'false'
     if isinstance(value, str):
@@ -163,7 +165,7 @@ def render_parameter_file(params: MonowheelParams | None = None,
         lines.append('    # "read-only" ones can only be set at start-up.')
         width = max(len(o.name) for o in SIM_OPTIONS)
         for o in SIM_OPTIONS:
-            value = _yaml_scalar(o.check(values.get(o.name, o.default)))
+            value = yaml_scalar(o.check(values.get(o.name, o.default)))
             ro = ', read-only' if o.read_only else ''
             lines.append(f'    {o.name + ":":<{width + 1}} {value:<20} '
                          f'# [{o.unit}] {o.description} ({o.rule_text}{ro})')

@@ -27,9 +27,9 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
-import json
 import math
 
+from .config import yaml_scalar
 from .model.errors import ParameterError
 from .model.params import PARAMETER_SPECS, MonowheelParams
 from .sim_options import SimOption
@@ -167,15 +167,6 @@ def controller_option(name: str) -> SimOption:
     return _BY_NAME[name]
 
 
-def _yaml_scalar(value: float | bool | str) -> str:
-    if isinstance(value, bool):
-        return 'true' if value else 'false'
-    if isinstance(value, str):
-        return json.dumps(value)  # a double-quoted JSON string is a valid YAML scalar
-    text = repr(float(value))  # round-trips; YAML needs a dot or exponent for a float
-    return text if any(c in text for c in '.eEn') else text + '.0'
-
-
 def render_controller_file(params: MonowheelParams | None = None,
                            options: ControllerOptions | None = None,
                            node_name: str = 'controller_node') -> str:
@@ -196,12 +187,12 @@ def render_controller_file(params: MonowheelParams | None = None,
     ]
     width = max(len(c.name) for c in CONTROLLER_OPTIONS)
     for c in CONTROLLER_OPTIONS:
-        value = _yaml_scalar(getattr(o, c.name))
+        value = yaml_scalar(getattr(o, c.name))
         ro = ', read-only' if c.read_only else ''
         lines.append(f'    {c.name + ":":<{width + 1}} {value:<22} '
                      f'# [{c.unit}] {c.description} ({c.rule_text}{ro})')
     if params is not None:
         lines.append('    # The vehicle (monowheel_sim/model/params.py).')
         for spec in PARAMETER_SPECS:
-            lines.append(f'    {spec.name}: {_yaml_scalar(getattr(params, spec.name))}')
+            lines.append(f'    {spec.name}: {yaml_scalar(getattr(params, spec.name))}')
     return '\n'.join(lines) + '\n'

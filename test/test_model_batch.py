@@ -152,3 +152,16 @@ def test_bad_profile_values_are_rejected():
         simulate_batch(batch, 0.1, engine_torque=lambda t: math.nan if t > 0.05 else 1.0)
     with pytest.raises(InputError, match='every: must be an integer'):
         simulate_batch(batch, 0.1, every=0)
+
+
+@pytest.mark.parametrize('variant', ['full', 'paper'])
+def test_engine_speed_and_limits_match_the_scalar_model(variant):
+    batch = BatchModel.sweep(P, variant, gear_ratio=[4.0, 6.0], max_engine_power=[3e3, 6e3])
+    x = np.array([[0.1, 0.0, 0.5, 40.0], [0.0, 1.0, -0.3, 20.0], [0.2, 0.0, 0.0, -30.0],
+                  [0.0, 0.0, 1.0, 1.0]])
+    speed = batch.engine_speed(x)
+    ce, cb = limit_couples_batch(batch, 9.0, 700.0, speed)
+    for i, p in enumerate(batch.params):
+        model = MonowheelModel(p, variant)
+        assert speed[i] == model.engine_speed(x[i])
+        assert (ce[i], cb[i]) == limit_couples(p, 9.0, 700.0, model.engine_speed(x[i]))

@@ -64,11 +64,9 @@ class BatchModel:
         self._full = variant == 'full'
         # Row i: vehicle i's Coefficients without the leading ``full`` flag.
         self._coefficients = np.array([m.c[1:] for m in models], dtype=float)
+        # Row i: vehicle i's actuator limits, as limit_values takes them.
         self._limits = np.array([(p.max_engine_torque, p.max_engine_power, p.max_brake_torque)
                                  for p in params], dtype=float)
-        self.max_engine_torque = self._limits[:, 0].copy()
-        self.max_engine_power = self._limits[:, 1].copy()
-        self.max_brake_torque = self._limits[:, 2].copy()
 
     @classmethod
     def sweep(cls, base: MonowheelParams, variant: Variant = 'full',
@@ -90,11 +88,12 @@ class BatchModel:
         return cls(vehicles, variant)
 
     def engine_speed(self, x: Array) -> Array:
-        """Engine speed relative to the frame [rad/s], as MonowheelModel.engine_speed."""
-        ne = self._coefficients[:, Coefficients._fields.index('ne') - 1]
-        if self._full:
-            return ne * (x[:, 3] - x[:, 2])
-        return ne * x[:, 3]
+        """Engine speed relative to the frame [rad/s] of states (N, 4), per vehicle.
+
+        The scalar model's :func:`~.dynamics.engine_speed`, given the coefficients as arrays.
+        """
+        c = Coefficients(self._full, *self._coefficients.T)
+        return np.asarray(engine_speed(c, np.asarray(x, dtype=float).T), dtype=float)
 
     def step(self, state: npt.ArrayLike, engine_torque: npt.ArrayLike,
              brake_torque: npt.ArrayLike, dt: float) -> Array:

@@ -58,6 +58,7 @@ from ..sim_options import SIM_OPTION_NAMES
 from .plot import RunData as DemoData
 from .plot import plot_run, read_bag
 from .record import BagRecorder
+from .schedule import parse_schedule, value_at
 
 __all__ = ['DEFAULT_PROFILE', 'TOPICS', 'DemoData', 'main', 'parse_profile', 'read_bag']
 
@@ -86,36 +87,12 @@ Profile = list[tuple[float, float]]
 
 def parse_profile(text: str) -> Profile:
     """Parse ``"T:V, ..."`` (from time T [s] on, set-point V [m/s]) into sorted pairs."""
-    profile: Profile = []
-    for item in (s.strip() for s in text.split(',')):
-        if not item:
-            continue
-        parts = item.split(':')
-        if len(parts) != 2:
-            msg = f'profile item {item!r}: expected TIME:SPEED'
-            raise ValueError(msg)
-        try:
-            t, v = float(parts[0]), float(parts[1])
-        except ValueError:
-            msg = f'profile item {item!r}: TIME and SPEED must be numbers'
-            raise ValueError(msg) from None
-        if not (math.isfinite(t) and math.isfinite(v) and t >= 0.0):
-            msg = f'profile item {item!r}: TIME must be finite and >= 0, SPEED finite'
-            raise ValueError(msg)
-        profile.append((t, v))
-    if not profile:
-        msg = 'profile: at least one TIME:SPEED item is needed'
-        raise ValueError(msg)
-    return sorted(profile)
+    return parse_schedule(text, ('TIME', 'SPEED'), 'profile item')  # type: ignore[return-value]
 
 
 def setpoint_at(profile: Profile, t: float) -> float:
     """Set-point [m/s] of a piecewise-constant profile at time ``t`` [s] (0 before it)."""
-    value = 0.0
-    for start, v in profile:
-        if t >= start:
-            value = v
-    return value
+    return value_at(profile, t, 1)
 
 
 # ---------------------------------------------------------------------------- processes

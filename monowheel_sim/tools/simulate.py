@@ -42,6 +42,7 @@ from ..model import (
     SimulationResult,
     simulate,
 )
+from .schedule import parse_schedule, value_at
 
 __all__ = ['COLUMNS', 'Segment', 'main', 'parse_segments', 'write_csv']
 
@@ -59,38 +60,12 @@ COLUMNS = ('time', 'theta1', 'theta2', 'theta1_dot', 'theta2_dot', 'x', 'speed',
 
 def parse_segments(text: str) -> list[Segment]:
     """Parse ``"START:CE:CB, ..."`` into sorted (start, Ce, Cb) tuples; ValueError if bad."""
-    segments: list[Segment] = []
-    for item in (s.strip() for s in text.split(',')):
-        if not item:
-            continue
-        parts = item.split(':')
-        if len(parts) != 3:
-            msg = f'segment {item!r}: expected START:CE:CB'
-            raise ValueError(msg)
-        try:
-            start, ce, cb = (float(v) for v in parts)
-        except ValueError:
-            msg = f'segment {item!r}: START, CE and CB must be numbers'
-            raise ValueError(msg) from None
-        if not all(math.isfinite(v) for v in (start, ce, cb)) or start < 0.0 or cb < 0.0:
-            msg = f'segment {item!r}: need finite values, START >= 0 and CB >= 0'
-            raise ValueError(msg)
-        segments.append((start, ce, cb))
-    if not segments:
-        msg = 'segments: at least one START:CE:CB is needed'
-        raise ValueError(msg)
-    segments.sort()
-    return segments
+    return parse_schedule(text, ('START', 'CE', 'CB'), 'segment',  # type: ignore[return-value]
+                          nonnegative=('CB',))
 
 
 def _profile(segments: Sequence[Segment], index: int):
-    def value(t: float) -> float:
-        current = 0.0
-        for seg in segments:
-            if seg[0] <= t + 1e-12:
-                current = seg[index]
-        return current
-    return value
+    return lambda t: value_at(segments, t, index)
 
 
 def write_csv(out: TextIO, model: MonowheelModel, result: SimulationResult,
