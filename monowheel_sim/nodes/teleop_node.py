@@ -52,8 +52,10 @@ from typing import Any, TextIO
 from geometry_msgs.msg import Twist
 from rcl_interfaces.msg import ParameterDescriptor
 import rclpy
+from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.publisher import Publisher
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
@@ -64,6 +66,9 @@ __all__ = ['KEYS_HELP', 'RawTerminal', 'TeleopCommand', 'TeleopNode', 'main']
 
 KEYS_HELP = ('w/up: faster  s/down: slower  b: brake  space: stop  q: quit')
 _ARROWS = {'\x1b[A': 'w', '\x1b[B': 's'}
+#: [s, wall] at most this long the exit waits for the zero command to be acknowledged (it is
+#: sent within milliseconds; waiting for the 3 s heartbeat's acknowledgement would stall quit).
+EXIT_FLUSH_TIMEOUT_S = 0.5
 
 
 class RawTerminal:
@@ -196,6 +201,24 @@ class TeleopNode(Node):
             self.frame_angle = state[0]
             self.speed = self.wheel_radius * state[3]
 
+    def publishers(self) -> tuple[Publisher, ...]:
+        """Return the command publishers of this mode."""
+        if self.command.mode == 'speed':
+            return (self._pub_vel,)
+        return (self._pub_torque, self._pub_brake)
+
+    def flush(self, timeout_s: float) -> bool:
+        """Wait up to ``timeout_s`` [s, wall] until subscribers acknowledged what was sent.
+
+        Returns whether everything was acknowledged. The command QoS is reliable, but the
+        middleware sends asynchronously: a writer deleted right after ``publish`` can take the
+        zero with it before it left (seen on Jazzy). Acknowledgements arrive with the writer's
+        next heartbeat (Fast DDS: every 3 s), so a short timeout usually ends unacknowledged,
+        by which time the sample has long been sent.
+        """
+        deadline = Duration(seconds=timeout_s)
+        return all(pub.wait_for_all_acked(deadline) for pub in self.publishers())
+
     def publish(self) -> None:
         """Send the current command."""
         c = self.command
@@ -263,6 +286,7 @@ def main(args: list[str] | None = None) -> int:
             if rclpy.ok():
                 node.publish()  # the vehicle must not keep the last command
                 node.publish()
+                node.flush(EXIT_FLUSH_TIMEOUT_S)
             print('\r\nteleop: sent zero, terminal restored', flush=True)
             node.destroy_node()
         rclpy.try_shutdown()
