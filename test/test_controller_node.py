@@ -63,9 +63,15 @@ def loop(tmp_path_factory: pytest.TempPathFactory, log_dir: Path) -> Iterator[Pr
     params_file = tmp_path_factory.mktemp('config') / 'monowheel.yaml'
     params_file.write_text(render_parameter_file(), encoding='utf-8')
     probe = Probe(DOMAIN)
+    # Both command timeouts at 3 s of sim time (defaults 0.5 s and 1 s, i.e. 0.25 s and 0.5 s of
+    # wall time at factor 2): a process starved of CPU for a moment on a loaded machine must not
+    # have its command zeroed here, where what is under test is the loop's response (each timeout
+    # has tests of its own).
     sim = NodeProcess(DOMAIN, params_file, namespace=NS, log_dir=log_dir,
-                      params={'real_time_factor': 2.0, 'publish_markers': False})
-    ctl = NodeProcess(DOMAIN, namespace=NS, log_dir=log_dir, module=CONTROLLER)
+                      params={'real_time_factor': 2.0, 'publish_markers': False,
+                              'cmd_timeout': 3.0})
+    ctl = NodeProcess(DOMAIN, namespace=NS, log_dir=log_dir, module=CONTROLLER,
+                      params={'cmd_timeout': 3.0})
     try:
         for topic, msg_type in ((f'{NS}/joint_states', JointState),
                                 (f'{NS}/diagnostics', DiagnosticArray),
@@ -187,16 +193,24 @@ def test_full_brake_without_supervisor_overturns_the_frame(loop: Probe) -> None:
 
 
 def test_setpoint_timeout_stops_the_vehicle(loop: Probe) -> None:
-    restart_at(loop, 0.0, 5.0)
-    got = drive(loop, 5.0, 6.0)
-    assert got[-1][2] > 4.0
-    before = int(controller_diagnostics(loop)['setpoint_timeouts_total'])
-    got = drive(loop, None, 12.0, until=lambda g: g[-1][0] - g[0][0] > 3 and
-                abs(g[-1][2]) < 0.05)  # no more cmd_vel
-    assert abs(got[-1][2]) < 0.05
-    assert max(abs(th) for _, th, _ in got) < LIMIT
-    time.sleep(1.5)
-    assert int(controller_diagnostics(loop)['setpoint_timeouts_total']) > before
+    node = f'{NS}/controller_node'
+    # The default timeout (the fixture raised it), set at run time: the watchdog takes it.
+    result = loop.set_parameters(node, [Parameter('cmd_timeout', value=1.0)])
+    assert result[0].successful, result[0].reason
+    try:
+        restart_at(loop, 0.0, 5.0)
+        got = drive(loop, 5.0, 6.0)
+        assert got[-1][2] > 4.0
+        before = int(controller_diagnostics(loop)['setpoint_timeouts_total'])
+        got = drive(loop, None, 12.0, until=lambda g: g[-1][0] - g[0][0] > 3 and
+                    abs(g[-1][2]) < 0.05)  # no more cmd_vel
+        assert abs(got[-1][2]) < 0.05
+        assert max(abs(th) for _, th, _ in got) < LIMIT
+        time.sleep(1.5)
+        assert int(controller_diagnostics(loop)['setpoint_timeouts_total']) > before
+    finally:
+        loop.set_parameters(node, [Parameter('cmd_timeout', value=3.0)])
+        restart_at(loop, 0.0, 0.0)
 
 
 def test_invalid_parameter_stops_startup(log_dir: Path) -> None:

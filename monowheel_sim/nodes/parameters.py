@@ -63,7 +63,8 @@ class NodeParameters:
     """The parameters of one node: the vehicle's plus the node's own ``options``.
 
     ``ignored`` names may appear in the node's parameter file (e.g. the simulation node's
-    options in a shared ``/**`` section) and are dropped instead of being refused.
+    options in a shared ``/**`` section) and are dropped instead of being refused; a name that
+    is also one of the node's own (``cmd_timeout`` of both nodes) is the node's, never dropped.
     """
 
     def __init__(self, node_name: str, options: Iterable[SimOption],
@@ -71,10 +72,10 @@ class NodeParameters:
         """Collect the declarations of ``node_name``'s parameters."""
         self.node_name = node_name
         self.options = tuple(options)
-        self.ignored = frozenset(ignored)
         self.specs: dict[str, ParamSpec | SimOption] = {
             **{s.name: s for s in PARAMETER_SPECS}, **{o.name: o for o in self.options}}
         self.known_names = frozenset(self.specs)
+        self.ignored = frozenset(ignored) - self.known_names
         self.double_names = frozenset(
             [s.name for s in PARAMETER_SPECS]
             + [o.name for o in self.options if o.kind == 'double'])
