@@ -55,7 +55,6 @@ import rclpy
 from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.publisher import Publisher
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
@@ -201,23 +200,18 @@ class TeleopNode(Node):
             self.frame_angle = state[0]
             self.speed = self.wheel_radius * state[3]
 
-    def publishers(self) -> tuple[Publisher, ...]:
-        """Return the command publishers of this mode."""
-        if self.command.mode == 'speed':
-            return (self._pub_vel,)
-        return (self._pub_torque, self._pub_brake)
-
-    def flush(self, timeout_s: float) -> bool:
+    def flush(self, timeout_s: float) -> None:
         """Wait up to ``timeout_s`` [s, wall] until subscribers acknowledged what was sent.
 
-        Returns whether everything was acknowledged. The command QoS is reliable, but the
-        middleware sends asynchronously: a writer deleted right after ``publish`` can take the
-        zero with it before it left (seen on Jazzy). Acknowledgements arrive with the writer's
-        next heartbeat (Fast DDS: every 3 s), so a short timeout usually ends unacknowledged,
-        by which time the sample has long been sent.
+        The command QoS is reliable, but the middleware sends asynchronously: a writer deleted
+        right after ``publish`` can take the zero with it before it left (seen on Jazzy).
+        Acknowledgements arrive with the writer's next heartbeat (Fast DDS: every 3 s), so a
+        short timeout usually ends unacknowledged, by which time the sample has long been sent.
+        A publisher with nothing outstanding (the other mode's) returns at once.
         """
         deadline = Duration(seconds=timeout_s)
-        return all(pub.wait_for_all_acked(deadline) for pub in self.publishers())
+        for pub in (self._pub_vel, self._pub_torque, self._pub_brake):
+            pub.wait_for_all_acked(deadline)
 
     def publish(self) -> None:
         """Send the current command."""
