@@ -407,11 +407,20 @@ def test_as_fast_as_possible_is_deterministic_too(probe: Probe, params_file: Pat
         assert k_c == k_p
         probe.clear('/fast/joint_states')
         call_step(probe, SetBool, '/fast/sim_node/pause', SetBool.Request(data=False))
-        k_end = k_c + 3000
-        probe.wait_for('/fast/joint_states', lambda m: step_of(m) >= k_end)
+
+        # Unpaced, the node outruns any subscriber, and a reliable keep-last-10 writer drops
+        # samples a starved reader has not taken: which steps arrive is up to the scheduler.
+        # So take whatever arrives after k_c, pause, and check it all against the reference
+        # up to the step the pause reports.
+        def received() -> list[JointState]:
+            return [m for m in probe.messages('/fast/joint_states') if step_of(m) > k_c]
+
+        wait_until(lambda: len(received()) >= 10 and step_of(received()[-1]) >= k_c + 3000,
+                   TIMEOUT, 'fewer than 10 joint_states, or not 3000 steps, after unpausing')
+        k_end = call_step(probe, SetBool, '/fast/sim_node/pause', SetBool.Request(data=True))
+        got = received()
+        assert max(step_of(m) for m in got) <= k_end
         ref = offline(0, k_end, {range(k_c, k_end + 1): 6.0})
-        got = [m for m in probe.messages('/fast/joint_states') if k_c < step_of(m) <= k_end]
-        assert len(got) >= 10
         for msg in got:
             x = ref.state[step_of(msg)]
             assert list(msg.position) + list(msg.velocity) == list(x)
