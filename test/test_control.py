@@ -191,14 +191,14 @@ def test_frame_gains_set_stiffness_and_damping() -> None:
 def test_allocate_engine_first_then_brake() -> None:
     ne = PARAMS.engine_ratio
     state = (0.0, 0.0, 0.0, 2.0)  # slow: the engine's torque limit applies, not its power
-    ce, cb, tau = allocate(PARAMS, 350.0, state)
+    ce, cb, tau = allocate(VEH, 350.0, state)
     assert (ce, cb, tau) == pytest.approx((350.0 / ne, 0.0, 350.0))
-    ce, cb, tau = allocate(PARAMS, -900.0, state)
+    ce, cb, tau = allocate(VEH, -900.0, state)
     assert ce == pytest.approx(-PARAMS.max_engine_torque)
     assert cb == pytest.approx(900.0 - ne * PARAMS.max_engine_torque)
     assert tau == pytest.approx(-900.0)
     fast = (0.0, 0.0, 0.0, 30.0)  # 2800 rad/s at the engine: the power limit
-    ce, cb, tau = allocate(PARAMS, -2000.0, fast)
+    ce, cb, tau = allocate(VEH, -2000.0, fast)
     assert ce == pytest.approx(-PARAMS.max_engine_power / (ne * 30.0))
     assert cb == PARAMS.max_brake_torque
     assert tau == pytest.approx(ne * ce - PARAMS.max_brake_torque)
@@ -439,7 +439,7 @@ def test_beyond_the_limit_the_frame_gets_the_largest_couple_back(psi: float,
             state = (sign * psi, 0.0, sign * rate, speed / PARAMS.wheel_radius)
             out = SpeedController(PARAMS, DEFAULTS).update(0.0, state, 0.0)
             _assert_within_limits(out, state)
-            best = allocate(PARAMS, sign * math.inf, state)[2]
+            best = allocate(VEH, sign * math.inf, state)[2]
             assert out.tau_command == pytest.approx(best), (state, out)
             assert sign * out.tau_command > 0.0
 

@@ -34,6 +34,7 @@ import numpy.typing as npt
 
 from ..model import MonowheelModel, limit_couples
 from ..model.dynamics import State
+from ..model.measures import frame_angle
 from .controller import ControlOutput, SpeedController
 
 __all__ = ['ClosedLoopRun', 'run_closed_loop']
@@ -92,7 +93,7 @@ def run_closed_loop(model: MonowheelModel, controller: SpeedController,
     peak = 0.0
     for k in range(n + 1):
         t = k * dt
-        peak = max(peak, abs(math.remainder(alpha + state[0] - 0.5 * math.pi, 2 * math.pi)))
+        peak = max(peak, abs(frame_angle(alpha, state[0])))
         if k % per == 0:
             d = delay_steps(k) if callable(delay_steps) else delay_steps
             # In order: a command never takes effect before the one sent before it.

@@ -174,7 +174,7 @@ def couple_range(params: MonowheelParams) -> tuple[float, float]:
     return -top, top
 
 
-def allocate(params: MonowheelParams, tau: float, state: Sequence[float]
+def allocate(vehicle: VehicleConstants, tau: float, state: Sequence[float]
              ) -> tuple[float, float, float]:
     """Split a wheel couple ``tau`` [N m] into engine Ce and brake Cb [N m]; return the couple.
 
@@ -185,11 +185,10 @@ def allocate(params: MonowheelParams, tau: float, state: Sequence[float]
     within :func:`~monowheel_sim.model.limit_couples` for any ``tau`` (infinite ones too) and
     any finite rates; a NaN ``tau`` gives zero couples.
     """
+    params = vehicle.params
     ne = params.engine_ratio
     relative = state[3] - state[2]
-    # A product of huge finite rates can overflow; limit_couples wants a finite speed, and
-    # at that speed the power limit leaves no engine couple anyway.
-    engine_speed = min(max(ne * relative, -1e300), 1e300)
+    engine_speed = vehicle.engine_speed(state)
     if math.isnan(tau):
         tau = 0.0
     ce_max, _ = limit_couples(params, params.max_engine_torque, 0.0, engine_speed)
@@ -509,8 +508,7 @@ class SpeedController:
             self.holds += 1
             ne = p.engine_ratio
             relative = state[3] - state[2]
-            engine_speed = min(max(ne * relative, -1e300), 1e300)
-            ce, cb = limit_couples(p, *self._held, engine_speed)
+            ce, cb = limit_couples(p, *self._held, veh.engine_speed(state))
             tau = ne * ce - (-1.0 if relative < 0.0 else 1.0) * cb
             return self._output(time, setpoint, speed, veh.psi(state[0]), ce, cb, tau,
                                 MODE_HOLDING, reset, loop_delay, remapped)
@@ -558,7 +556,7 @@ class SpeedController:
             bounds = CoupleBounds(low, high)
         supervised = bounds.clip(request)
         limited = supervised != request
-        ce, cb, command = allocate(p, supervised, state)
+        ce, cb, command = allocate(veh, supervised, state)
         saturated = abs(command - supervised) > 1e-9 * max(1.0, abs(supervised))
         self.supervisor_interventions += limited or clamp != 0
         self.saturations += saturated

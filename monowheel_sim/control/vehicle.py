@@ -43,15 +43,11 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 import math
 
-from ..model import MonowheelParams, cruise
+from ..model import MonowheelModel, MonowheelParams, cruise
+from ..model.dynamics import Coefficients, engine_speed
+from ..model.measures import frame_angle, wrap_angle
 
 __all__ = ['FramePendulum', 'VehicleConstants', 'wrap_angle']
-
-
-def wrap_angle(angle: float) -> float:
-    """Return ``angle`` [rad] wrapped to (-pi, pi]."""
-    a = math.remainder(angle, 2.0 * math.pi)
-    return math.pi if a == -math.pi else a
 
 
 @dataclass(frozen=True)
@@ -87,28 +83,48 @@ class FramePendulum:
 class VehicleConstants:
     """Constant coefficients of the full model that the controller uses.
 
-    Mass matrix (``docs/model.md``, full model): ``m11``, ``m22`` [kg m^2] constant and
-    ``m12 = m12c - m12s * sin(alpha + theta1)``. ``ne`` is the engine-to-wheel ratio,
-    ``pendulum_moment`` P = M1 g rho1 [N m].
+    ``c`` is the model's own :class:`~monowheel_sim.model.dynamics.Coefficients` of the
+    vehicle (``MonowheelModel(params).c``, full variant): the mass matrix (``docs/model.md``)
+    has ``m11``, ``m22`` [kg m^2] constant and ``m12 = m12c - m12s * sin(alpha + theta1)``.
+    ``ne`` is the engine-to-wheel ratio, ``pendulum_moment`` P = M1 g rho1 [N m].
     """
 
     params: MonowheelParams
-    m11: float
-    m12c: float
-    m12s: float
-    m22: float
+    c: Coefficients
 
     @classmethod
     def from_params(cls, params: MonowheelParams) -> VehicleConstants:
-        """Compute the coefficients for a vehicle (the same expressions as the model's)."""
-        p = params
-        R, M1, M2, rho1 = p.wheel_radius, p.body_mass, p.wheel_mass, p.body_cog_distance
-        n3, ne = p.pinion_ratio, p.engine_ratio
-        J3, Je = p.pinion_inertia, p.engine_inertia
-        m11 = M1 * rho1**2 + p.body_inertia + J3 * (1 - n3) ** 2 + Je * (1 - ne) ** 2
-        m12c = J3 * n3 * (1 - n3) + Je * ne * (1 - ne)
-        m22 = (M1 + M2) * R**2 + p.wheel_inertia + J3 * n3**2 + Je * ne**2
-        return cls(p, m11, m12c, M1 * rho1 * R, m22)
+        """Take the coefficients of the model of ``params`` (full variant)."""
+        return cls(params, MonowheelModel(params, 'full').c)
+
+    @property
+    def m11(self) -> float:
+        """Frame-row inertia [kg m^2]."""
+        return self.c.m11
+
+    @property
+    def m12c(self) -> float:
+        """Constant part of m12 (the drivetrain rotors) [kg m^2]."""
+        return self.c.m12c
+
+    @property
+    def m12s(self) -> float:
+        """M1 rho1 R, the amplitude of m12's angle-dependent part [kg m^2]."""
+        return self.c.m12s
+
+    @property
+    def m22(self) -> float:
+        """Wheel-row inertia [kg m^2]."""
+        return self.c.m22
+
+    def engine_speed(self, state: Sequence[float]) -> float:
+        """Engine speed relative to the frame [rad/s], finite for any finite rates.
+
+        The model's :func:`~monowheel_sim.model.dynamics.engine_speed`, clamped to +-1e300:
+        a product of huge finite rates can overflow, and at such a speed the power limit leaves
+        no engine couple anyway.
+        """
+        return min(max(engine_speed(self.c, state), -1e300), 1e300)
 
     @property
     def ne(self) -> float:
@@ -125,8 +141,8 @@ class VehicleConstants:
         return self.m12c - self.m12s * math.sin(self.params.body_cog_angle + theta1)
 
     def psi(self, theta1: float) -> float:
-        """Frame angle from hanging [rad], wrapped to (-pi, pi]."""
-        return wrap_angle(self.params.body_cog_angle + theta1 - 0.5 * math.pi)
+        """Frame angle from hanging [rad], wrapped to (-pi, pi] (:func:`frame_angle`)."""
+        return frame_angle(self.params.body_cog_angle, theta1)
 
     def external_couple(self, speed: float) -> float:
         """Resisting couple on the wheel at ``speed`` [m/s] (static normal force) [N m].

@@ -217,7 +217,9 @@ class MonowheelModel:
 
         See :func:`monowheel_sim.model.integrator.step`.
         """
-        return integrator.step(self, state, engine_torque, brake_torque, dt)
+        from .integrator import step  # at call time: no import cycle with the integrator
+
+        return step(self, state, engine_torque, brake_torque, dt)
 
     def energy(self, state: Sequence[float]) -> float:
         """Kinetic plus potential energy [J]; potential is zero with the CoG at its lowest."""
@@ -512,6 +514,3 @@ def guard(c: Coefficients, x: State, cb: float, mode: Mode, a1: float, a2: float
             margin = min(margin, sb * (ub if ub != 0.0 else a2 - a1))
     return margin
 
-
-# At the end: the integrator imports the equations above (a cycle this order resolves).
-from . import integrator  # noqa: E402

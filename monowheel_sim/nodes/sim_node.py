@@ -67,6 +67,7 @@ from visualization_msgs.msg import MarkerArray
 from ..config import SIM_NODE_OPTION_NAMES, VehicleOptions, WorldOptions, check_sim_node
 from ..model import PARAMETER_NAMES, MonowheelModel, MonowheelParams, ParameterError, State
 from ..model.integrator import advance
+from ..model.measures import slip_margin
 from . import messages
 from .parameters import SIM_PARAMETERS, is_builtin
 from .runner import spin_node
@@ -468,8 +469,7 @@ class SimNode(Node):
     def _track(self, sample: messages.Sample) -> None:
         w = self._window
         ev = sample.evaluation
-        mu = self._model.params.friction_coefficient
-        margin = abs(ev.fx) / (mu * ev.fy) if ev.fy > 0.0 else math.inf
+        margin = slip_margin(self._model.params.friction_coefficient, ev.fx, ev.fy)
         w.slip_margin = max(w.slip_margin, margin)
         w.min_fy = min(w.min_fy, ev.fy)
         if math.sin(self._model.params.body_cog_angle + sample.state[0]) < 0.0:

@@ -54,7 +54,9 @@ from ..config.controller import (
     ControllerOptions,
     render_controller_file,
 )
-from ..model import MonowheelParams, ParameterError, top_speed
+from ..model import MonowheelModel, MonowheelParams, ParameterError, top_speed
+from ..model.dynamics import engine_speed
+from ..model.measures import frame_angle
 from .bagio import BagError
 from .mcapbag import BagIOError
 from .plot import RunData as DemoData
@@ -292,13 +294,12 @@ def _run_ros(cfg: RunConfig, params: MonowheelParams, env: dict[str, str]) -> di
 def summary_rows(data: DemoData, params: MonowheelParams, max_frame_angle: float
                  ) -> list[tuple[str, str]]:
     """Return the summary table: (quantity, value with unit) rows."""
-    ne = params.engine_ratio
     rel = data.state[:, 3] - data.state[:, 2]
-    engine_power = ne * data.engine_torque * rel
+    states: Any = data.state.T  # rows of the state, vectors over time (what engine_speed reads)
+    engine_power = data.engine_torque * engine_speed(MonowheelModel(params).c, states)
     brake_power = data.brake_torque * np.abs(rel)
     dt = np.diff(data.t, prepend=data.t[0])
-    psi = np.abs(np.remainder(data.state[:, 0] + params.body_cog_angle - 0.5 * math.pi
-                              + math.pi, 2 * math.pi) - math.pi)
+    psi = np.abs(frame_angle(params.body_cog_angle, data.state[:, 0]))
     ctl = next((v for k, v in data.diagnostics.items() if k.endswith(': control')), {})
     peak = float(np.max(psi))
     return [

@@ -45,6 +45,7 @@ import numpy.typing as npt
 from ..config import SIM_NODE_OPTION_NAMES, load_vehicle
 from ..config.controller import CONTROLLER_OPTION_NAMES
 from ..model import MonowheelModel, MonowheelParams, ParameterError, limit_couples
+from ..model.measures import slip_margin
 from .bagio import BagError, BagMessage, decoder, read_messages
 
 __all__ = ['RunData', 'main', 'plot_run', 'read_bag', 'read_csv']
@@ -220,21 +221,18 @@ def read_bag(path: Path, params: MonowheelParams, t0_ns: int | None = None,
     ce = held('cmd_torque', lambda m: m.data)
     cb = held('cmd_brake', lambda m: m.data)
     # The couples the sim applied: the commands through the actuator limits at each state.
-    ne = params.engine_ratio
-    applied = [limit_couples(params, float(a), float(b), ne * (row[3] - row[2]))
+    model = MonowheelModel(params)
+    applied = [limit_couples(params, float(a), float(b), model.engine_speed(row))
                for a, b, row in zip(ce, cb, state, strict=True)]
     ce = np.array([a for a, _ in applied], dtype=float)
     cb = np.array([b for _, b in applied], dtype=float)
-    model = MonowheelModel(params)
     if any(frame_effort):
         ce = _engine_from_efforts(model, state, np.array(frame_effort), ce, cb)
     wrench = series.get('contact_wrench', [])
     force_t = np.array([s for s, _ in wrench], dtype=float)
     fx = np.array([m.wrench.force.x for _, m in wrench], dtype=float)
     fy = np.array([m.wrench.force.z for _, m in wrench], dtype=float)
-    mu = params.friction_coefficient
-    with np.errstate(divide='ignore', invalid='ignore'):
-        slip = np.where(fy > 0.0, np.abs(fx) / (mu * fy), math.inf)
+    slip = slip_margin(params.friction_coefficient, fx, fy)
     energy, work = _energy_and_work(model, t, state, ce, cb)
     r = params.wheel_radius
     return RunData(t, state, r * state[:, 3], r * state[:, 1], setpoint, ce, cb, force_t, fx,
