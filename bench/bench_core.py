@@ -25,14 +25,28 @@ Run: ``.venv/bin/python bench/bench_core.py``.
 (an ideal drivetrain, no rev limiter): the physics of the model before the powertrain, to
 compare the code's cost with its earlier versions; ``default`` (the default) the default
 vehicle as it is.
+
+``--before DIR`` compares, in one process and alternating, with the model core of an older
+tree (DIR holds its ``monowheel_sim/``, e.g. ``git archive 35259f7 | tar -x -C DIR``): the
+scalar step and the batch throughput of both, each measured in turn several times, best of
+each. On a shared machine that compares like with like where separate runs minutes apart do
+not (other processes come and go). Without further options it runs only the comparison.
 """
 
 from __future__ import annotations
 
 import argparse
+import atexit
 import dataclasses
+import importlib
+import math
 import os
+from pathlib import Path
+import shutil
+import sys
+import tempfile
 import time
+import types
 
 import numpy as np
 
@@ -66,6 +80,60 @@ def _profile(t: float) -> float:
     return 1.0 if t < 0.5 else -1.0
 
 
+def _import_before(tree: Path) -> types.ModuleType:
+    """Import the older tree's ``monowheel_sim.model`` under another name (a copy in /tmp)."""
+    root = Path(tempfile.mkdtemp(prefix='bench_before_'))
+    atexit.register(shutil.rmtree, root, True)
+    shutil.copytree(tree / 'monowheel_sim', root / 'monowheel_before')
+    sys.path.insert(0, str(root))
+    return importlib.import_module('monowheel_before.model')
+
+
+def compare(tree: Path, rounds: int) -> None:
+    """In-process comparison with the model core of ``tree`` (see the module docstring)."""
+    old = _import_before(tree)
+    old_integrator = importlib.import_module('monowheel_before.model.integrator')
+    old_batch = importlib.import_module('monowheel_before.model.batch')
+    now = MonowheelParams()
+    neutral = dataclasses.replace(now, drivetrain_efficiency=1.0, max_engine_speed=1e9)
+    scalar = {'before': (old.MonowheelModel(old.MonowheelParams()), old_integrator.advance),
+              'neutral': (MonowheelModel(neutral), advance),
+              'default': (MonowheelModel(now), advance)}
+    grid = {'body_cog_distance': np.linspace(0.1, 0.5, 32),
+            'gear_ratio': np.linspace(2.0, 8.0, 32)}
+    batches = {'before': (old_batch.BatchModel.sweep(old.MonowheelParams(), **grid),
+                          old_batch.simulate_batch),
+               'neutral': (BatchModel.sweep(neutral, **grid), simulate_batch),
+               'default': (BatchModel.sweep(now, **grid), simulate_batch)}
+    for batch, run in batches.values():
+        run(batch, 1e-3)  # compile or load each kernel first
+    cases = (('moving (3 m/s)', (0.1, 0.0, 0.5, 4.0), 2.0),
+             ('at rest, wheel stuck', (0.0, 0.0, 0.0, 0.0), 0.05))
+    best: dict[tuple[str, str], float] = {}
+    for _ in range(rounds):
+        for case, x, ce in cases:
+            for name, (model, step) in scalar.items():
+                t = _per_call(lambda m=model, f=step, x=x, ce=ce: f(m, x, ce, 0.0, 1e-3), 5000)
+                best[(case, name)] = min(best.get((case, name), math.inf), t)
+        for name, (batch, run) in batches.items():
+            x0 = np.tile([0.0, 0.0, 0.0, 3.0], (batch.n, 1))
+            t = _best(lambda b=batch, f=run, x=x0: f(b, 2.0, engine_torque=1.0,
+                                                      initial_state=x, every=2000), 1)
+            best[('batch', name)] = min(best.get(('batch', name), math.inf), t)
+    for case, _, _ in cases:
+        ref = best[(case, 'before')]
+        print(f'scalar advance, {case}: ' + ', '.join(
+            f'{n} {best[(case, n)] * 1e6:.2f} us ({best[(case, n)] / ref:.2f}x)'
+            for n in scalar))
+    ref = best[('batch', 'before')]
+    n = batches['before'][0].n
+    print(f'batch, {n} vehicles moving, constant couple, all threads: ' + ', '.join(
+        f'{name} {n * 2000 / best[("batch", name)]:.3g} vehicle-steps/s '
+        f'({ref / best[("batch", name)]:.2f}x)' for name in batches))
+    print(f'(best of {rounds} rounds, each case in turn; x: cost relative to before for the '
+          'scalar step, throughput relative to before for the batch)')
+
+
 def main() -> int:
     """Run the benchmark and print the numbers."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -79,8 +147,16 @@ def main() -> int:
     parser.add_argument('--vehicle', choices=('default', 'neutral'), default='default',
                         help='the default vehicle, or with an ideal drivetrain and no rev '
                         'limiter (default: %(default)s)')
+    parser.add_argument('--before', type=Path, default=None, metavar='DIR',
+                        help='compare in one process with the model core of the tree in DIR')
+    parser.add_argument('--rounds', type=int, default=7,
+                        help='rounds of the comparison (default: %(default)s)')
     args = parser.parse_args()
     print(f'load average at the start: {" ".join(f"{v:.2f}" for v in os.getloadavg())}')
+    if args.before is not None:
+        compare(args.before, args.rounds)
+        print(f'load average at the end: {" ".join(f"{v:.2f}" for v in os.getloadavg())}')
+        return 0
     base = MonowheelParams()
     if args.vehicle == 'neutral':
         base = dataclasses.replace(base, drivetrain_efficiency=1.0, max_engine_speed=1e9)
