@@ -14,7 +14,7 @@
 """Helpers for multi-process rclpy tests: start ``sim_node`` as ``ros2 run`` would, and probe it.
 
 Every test module calls :func:`domain_id_for` with its own name, so modules never see each
-other's nodes; the tests run with ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` (and, through
+other's nodes; the tests run with Fast DDS bound to loopback (:func:`ros_env`; and, through
 ``scripts/test``, inside a network namespace of their own). Timeouts are generous: the machine
 may be slow and shared, and no test asserts on timing.
 """
@@ -41,6 +41,8 @@ from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 
+from monowheel_sim.ros_environment import PROFILE_NAME, loopback_environment
+
 ROOT = Path(__file__).resolve().parents[1]
 TIMEOUT = 60.0  # s: long enough for discovery and start-up on a loaded 2-core machine
 
@@ -51,13 +53,14 @@ def domain_id_for(module: str) -> int:
 
 
 def ros_env(domain_id: int) -> dict[str, str]:
-    """Environment of a child process: localhost-only discovery on ``domain_id``."""
-    env = dict(os.environ)
-    for key in ('ROS_STATIC_PEERS', 'ROS_LOCALHOST_ONLY', 'ROS_DISCOVERY_SERVER',
-                'FASTDDS_DEFAULT_PROFILES_FILE'):
-        env.pop(key, None)
+    """Environment of a child process: loopback-only Fast DDS on ``domain_id``.
+
+    The repository's ``config/fastdds_localhost.xml`` is the profile, and every inherited
+    setting that would reach further is replaced (``loopback_environment`` of
+    :mod:`monowheel_sim.ros_environment`, docs/security.md).
+    """
+    env = loopback_environment(os.environ, ROOT / 'config' / PROFILE_NAME)
     env['ROS_DOMAIN_ID'] = str(domain_id)
-    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     env['PYTHONUNBUFFERED'] = '1'
     env['RCUTILS_COLORIZED_OUTPUT'] = '0'
     env['PYTHONPATH'] = os.pathsep.join(filter(None, [str(ROOT), env.get('PYTHONPATH')]))
@@ -271,3 +274,53 @@ def diagnostics_status(msg: Any, name_suffix: str) -> Any:
             return status
     msg_text = f'no diagnostic status ending in {name_suffix!r}'
     raise KeyError(msg_text)
+
+
+class RawRecorder:
+    """Every message on a topic, kept serialized (cheap enough to keep up with a fast sim).
+
+    A raw subscription on ``probe``'s node (depth 1000, reliable unless ``best_effort``):
+    the callback only appends the bytes; :meth:`messages` deserialises them on demand. A
+    Python subscriber that deserialises every sample falls behind a sim at real_time_factor 0
+    and loses samples from a keep-last-10 writer; taking the bytes only costs far less.
+    """
+
+    def __init__(self, probe: Probe, topic: str, msg_type: type, *,
+                 best_effort: bool = False) -> None:
+        """Subscribe ``topic`` (``msg_type``) on ``probe``'s node."""
+        self.msg_type = msg_type
+        self._lock = threading.Lock()
+        self._raw: list[bytes] = []
+        qos = QoSProfile(depth=1000)
+        if best_effort:
+            qos.reliability = ReliabilityPolicy.BEST_EFFORT
+        self.subscription = probe.node.create_subscription(msg_type, topic, self._record, qos,
+                                                           raw=True)
+
+    def _record(self, data: bytes) -> None:
+        with self._lock:
+            self._raw.append(data)
+
+    def clear(self) -> None:
+        """Forget the messages recorded so far."""
+        with self._lock:
+            self._raw.clear()
+
+    def count(self) -> int:
+        """Return the number of messages recorded so far."""
+        with self._lock:
+            return len(self._raw)
+
+    def last(self) -> Any:
+        """Return the newest message recorded, deserialised (None if there is none)."""
+        from rclpy.serialization import deserialize_message
+        with self._lock:
+            data = self._raw[-1] if self._raw else None
+        return None if data is None else deserialize_message(data, self.msg_type)
+
+    def messages(self) -> list[Any]:
+        """Return the messages recorded so far, deserialised."""
+        from rclpy.serialization import deserialize_message
+        with self._lock:
+            raw = list(self._raw)
+        return [deserialize_message(data, self.msg_type) for data in raw]

@@ -25,8 +25,9 @@ The default profile pulls away, cruises at 8 and 15 m/s, runs towards top speed 
 asks for a hard stop (set-point 0) that, without the controller's supervisor, would loop the
 rider (``--no-supervisor`` shows it).
 
-Every ROS process runs with ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` (set if unset) and
-the ``ROS_DOMAIN_ID`` of the environment (one derived from the process id if unset).
+Every ROS process runs with loopback-only DDS (:mod:`monowheel_sim.ros_environment`; an
+inherited setting that would reach further is refused with one line) and the
+``ROS_DOMAIN_ID`` of the environment (one derived from the process id if unset).
 """
 
 from __future__ import annotations
@@ -55,6 +56,8 @@ from ..controller_options import (
 )
 from ..model import MonowheelParams, ParameterError, top_speed
 from ..sim_options import SIM_OPTION_NAMES
+from .bagio import BagError
+from .mcapbag import BagIOError
 from .plot import RunData as DemoData
 from .plot import plot_run, read_bag
 from .record import BagRecorder
@@ -67,7 +70,8 @@ ROOT = Path(__file__).resolve().parents[2]
 DEFAULT_PROFILE = '0:0, 1:8, 10:15, 19:30, 34:0'
 DEFAULT_DURATION = 52.0
 #: Recorded topics and their types (markers, RViz only, are left out; /clock is the time base).
-#: The recorder takes each topic's type from its publishers; the types here document the bag.
+#: The recorder gives each topic its interface's type (``record.PACKAGE_TYPES``); the types
+#: here document the bag.
 TOPICS: dict[str, str] = {
     '/cmd_vel': 'geometry_msgs/msg/Twist',
     '/cmd_torque': 'std_msgs/msg/Float64',
@@ -99,9 +103,21 @@ def setpoint_at(profile: Profile, t: float) -> float:
 
 
 def ros_environment() -> dict[str, str]:
-    """Return the children's environment: localhost discovery, the (or a private) domain id."""
+    """Return the children's environment: loopback-only DDS, the (or a private) domain id.
+
+    The loopback-only settings (:mod:`monowheel_sim.ros_environment`, docs/security.md) go
+    into this process's environment as well, for its own rclpy. An inherited setting that would
+    reach further ends the demo with one line and exit status 2, unless
+    ``MONOWHEEL_ALLOW_NETWORK=1``.
+    """
+    from ..ros_environment import NetworkSettingError, apply_checked_environment
+
+    try:
+        apply_checked_environment('demo')
+    except NetworkSettingError as exc:
+        print(f'demo: error: {exc}', file=sys.stderr)
+        raise SystemExit(2) from None
     env = dict(os.environ)
-    env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     env.setdefault('ROS_DOMAIN_ID', str(os.getpid() % 101 + 1))
     env['PYTHONUNBUFFERED'] = '1'
     env['PYTHONPATH'] = os.pathsep.join(filter(None, [str(ROOT), env.get('PYTHONPATH')]))
@@ -185,14 +201,18 @@ def _run_ros(cfg: RunConfig, params: MonowheelParams, env: dict[str, str]) -> di
     executor.add_node(node)
     facts: dict[str, Any] = {}
     state: dict[str, Any] = {'sim_time': None, 't0': None, 'next_setpoint': 0.0}
-    recorder = BagRecorder(node, cfg.run_dir / 'bag', topics=list(TOPICS), clock='sim',
-                           log=lambda _text: None)
-    recorder.enabled = False  # from the start of the profile on
+    recorder: BagRecorder | None = None
     try:
+        recorder = BagRecorder(node, cfg.run_dir / 'bag', topics=list(TOPICS), clock='sim',
+                               log=lambda _text: None)
+        recorder.enabled = False  # from the start of the profile on
 
         def spin(condition: Any, what: str, timeout: float) -> None:
             end = time.monotonic() + timeout
             while not condition():
+                if recorder.failed is not None:
+                    msg = f'recording failed: {recorder.failed}'
+                    raise RuntimeError(msg)
                 for child in children:
                     if not child.alive():
                         msg = (f'{child.name} exited with status {child.proc.returncode} '
@@ -202,6 +222,7 @@ def _run_ros(cfg: RunConfig, params: MonowheelParams, env: dict[str, str]) -> di
                     msg = f'timed out after {timeout:g} s {what}'
                     raise TimeoutError(msg)
                 executor.spin_once(timeout_sec=0.02)
+                recorder.take_pending()
 
         pub = node.create_publisher(Twist, 'cmd_vel', 10)
 
@@ -221,8 +242,8 @@ def _run_ros(cfg: RunConfig, params: MonowheelParams, env: dict[str, str]) -> di
         clock_qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
         node.create_subscription(Clock, '/clock', on_clock, clock_qos)
 
-        pause = node.create_client(SetBool, 'sim_node/pause')
-        reset = node.create_client(Trigger, 'sim_node/reset')
+        pause: Any = node.create_client(SetBool, 'sim_node/pause')
+        reset: Any = node.create_client(Trigger, 'sim_node/reset')
 
         def call(client: Any, request: Any) -> Any:
             spin(client.service_is_ready, f'waiting for {client.srv_name}', START_TIMEOUT_S)
@@ -251,8 +272,12 @@ def _run_ros(cfg: RunConfig, params: MonowheelParams, env: dict[str, str]) -> di
     finally:
         statuses = {child.name: child.stop() for child in reversed(children)}
         facts['exit_status'] = statuses
-        recorder.close()
-        facts['messages'] = sum(recorder.counts.values())
+        if recorder is not None:
+            try:
+                recorder.close()
+            except BagIOError as exc:
+                facts['bag_error'] = str(exc)
+            facts['messages'] = sum(recorder.counts.values())
         executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown(context=context)
@@ -351,29 +376,44 @@ def main(argv: list[str] | None = None) -> int:
         print(f'demo: --real-time-factor must be in (0, 1000], got {args.real_time_factor!r}',
               file=sys.stderr)
         return 2
-    if args.out is None:
-        run_dir = _fresh_dir(Path('runs'))
-    else:
-        run_dir = args.out
-        if any((run_dir / name).exists() for name in ('bag', 'logs', 'demo.png')):
-            print(f'demo: {run_dir} holds a previous run; give a new run directory',
-                  file=sys.stderr)
-            return 2
-        run_dir.mkdir(parents=True, exist_ok=True)
+    env = ros_environment()  # refuses before anything is created
+    try:
+        if args.out is None:
+            run_dir = _fresh_dir(Path('runs'))
+        else:
+            run_dir = args.out
+            if any((run_dir / name).exists() for name in ('bag', 'logs', 'demo.png')):
+                print(f'demo: {run_dir} holds a previous run; give a new run directory',
+                      file=sys.stderr)
+                return 2
+            run_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        print(f'demo: cannot create the run directory: {exc.strerror or exc} '
+              f'({exc.filename or args.out})', file=sys.stderr)
+        return 2
     print(f'run directory: {run_dir}', flush=True)
     cfg = RunConfig(args.params, profile, args.duration, args.real_time_factor,
                     not args.no_supervisor, run_dir, args.wall_timeout)
-    env = ros_environment()
     print(f'running {cfg.duration:g} s of sim time at {cfg.real_time_factor:g}x real time '
           f'(ROS_DOMAIN_ID={env["ROS_DOMAIN_ID"]}, supervisor '
           f'{"on" if cfg.supervisor else "OFF"}) ...', flush=True)
     start = time.monotonic()
     try:
         facts = _run_ros(cfg, params, env)
-    except (RuntimeError, TimeoutError) as exc:
+    except (RuntimeError, TimeoutError, BagIOError) as exc:
         print(f'demo: {exc}', file=sys.stderr)
         return 1
-    data = read_bag(run_dir / 'bag', params, facts['t0_ns'])
+    if 'bag_error' in facts:
+        print(f'demo: {facts["bag_error"]}', file=sys.stderr)
+        return 1
+    try:
+        # The run: from the reset to the end of the profile (the recorder goes on while the
+        # nodes stop).
+        data = read_bag(run_dir / 'bag', params, facts['t0_ns'],
+                        facts['t0_ns'] + round(cfg.duration * 1e9))
+    except BagError as exc:
+        print(f'demo: {exc}', file=sys.stderr)
+        return 1
     options = check_controller_options({'supervisor_enabled': cfg.supervisor})
     rows = summary_rows(data, params, options.max_frame_angle)
     rows.append(('wall time (loop)', f'{facts["wall_time_s"]:.1f} s, '
