@@ -69,7 +69,7 @@ _JITABLE = {
 #: envelope (50 fields): passed to a call per step they cost 30 to 40 % of the throughput
 #: (measured: 0.6 to 0.7 times the throughput before the powertrain; inlined, 0.8 to 1.1
 #: times, within the noise of a shared 2-core machine).
-_INLINED = {dynamics.solve, dynamics.accelerations, integrator.advance_vehicle, integrator._rk4, integrator._margin, dynamics.mode_at, dynamics.guard}
+_INLINED = {dynamics.solve, dynamics.accelerations, integrator.advance_vehicle}
 _registered: set[Callable[..., Any]] = set()
 #: LLVM inlining threshold while a kernel compiles (LLVM's -O3 default is 275).
 _INLINE_THRESHOLD = 20000
