@@ -47,6 +47,7 @@ from monowheel_sim.control.controller import (
     MODE_OUTPACED,
     PERSISTENCE_S,
     RECOVERY_S,
+    engine_wheel_couple,
 )
 from monowheel_sim.control.timing import MISS_LIMIT, CommandLag, LoopDelayMeter
 from monowheel_sim.controller_options import (
@@ -67,6 +68,11 @@ from monowheel_sim.model import (
 PARAMS = MonowheelParams()
 MODEL = MonowheelModel(PARAMS)
 VEH = VehicleConstants.from_params(PARAMS)
+#: The default vehicle without its rev limiter: drag-limited, at 24 m/s, where drag holds a
+#: coasting frame forward (the default vehicle's rev limiter caps it at 10.1 m/s).
+FAST = replace(PARAMS, max_engine_speed=1e9)
+FAST_MODEL = MonowheelModel(FAST)
+FAST_VEH = VehicleConstants.from_params(FAST)
 DEFAULTS = check_controller_options({})
 LIMIT = DEFAULTS.max_frame_angle
 
@@ -83,27 +89,35 @@ def cruise_state(speed: float) -> tuple[float, float, float, float]:
 # ------------------------------------------------------------------ the reduced frame model
 
 
+@pytest.mark.parametrize('drag_height', [0.0, 1.4])
 @pytest.mark.parametrize('theta1', [-0.6, -0.2, 0.0, 0.3, 0.7])
 @pytest.mark.parametrize('tau', [-300.0, 0.0, 150.0])
-def test_reduced_pendulum_matches_the_model(theta1: float, tau: float) -> None:
-    # Frame acceleration of the full model vs I_eff * a1 = -P sin(psi) + frame_couple(tau).
-    # (Rolling resistance is evaluated with the static normal force in the reduced model: the
-    # difference is s * M1 rho1 * ..., below 1 % of the couples here.)
+def test_reduced_pendulum_matches_the_model(theta1: float, tau: float, drag_height: float
+                                            ) -> None:
+    # Frame acceleration of the full model vs I_eff * a1 = -P sin(psi) + frame_couple(tau),
+    # tau the drivetrain's couple on the wheel (after its losses), with drag at the wheel
+    # centre and above it. (Rolling resistance is evaluated with the static normal force in
+    # the reduced model: the difference is s * M1 rho1 * ..., below 1 % of the couples here.)
+    params = replace(PARAMS, drag_height=drag_height)
+    model, veh = MonowheelModel(params), VehicleConstants.from_params(params)
     state = (theta1, 0.0, 0.4, 12.0)
-    ce = tau / PARAMS.engine_ratio
-    a1, _ = MODEL.accelerations(state, ce, 0.0)
-    pend = VEH.pendulum(state)
-    predicted = (-pend.pendulum_moment * math.sin(pend.psi) + pend.frame_couple(tau)) / \
-        pend.inertia
-    assert a1 == pytest.approx(predicted, rel=0.02, abs=0.05)
+    ce = tau / params.engine_ratio
+    ev = model.evaluate(state, ce, 0.0)
+    assert ev.engine_torque == ce  # inside the envelope
+    assert ev.drive_couple == pytest.approx(engine_wheel_couple(params, ce, 11.6), rel=1e-15)
+    pend = veh.pendulum(state)
+    predicted = (-pend.pendulum_moment * math.sin(pend.psi) + pend.frame_couple(
+        ev.drive_couple)) / pend.inertia
+    assert ev.theta1_ddot == pytest.approx(predicted, rel=0.02, abs=0.05)
 
 
 def test_feed_forward_agrees_with_cruise() -> None:
     for v in (2.0, 10.0, 20.0):
         c = cruise(PARAMS, v)
-        assert VEH.cruise_couple(v) == pytest.approx(PARAMS.engine_ratio * c.engine_torque)
+        assert VEH.cruise_couple(v) == pytest.approx(
+            PARAMS.drivetrain_efficiency * PARAMS.engine_ratio * c.engine_torque)
         assert VEH.quasi_static_tilt(v) == pytest.approx(c.theta1, abs=1e-12)
-        a = VEH.acceleration_at_tilt(VEH.quasi_static_tilt(v, 1.2), VEH.external_couple(v))
+        a = VEH.acceleration_at_tilt(VEH.quasi_static_tilt(v, 1.2), VEH.frame_external(v))
         assert a == pytest.approx(1.2)
     assert VEH.cruise_couple(-5.0) == pytest.approx(-VEH.cruise_couple(5.0))
 
@@ -189,19 +203,30 @@ def test_frame_gains_set_stiffness_and_damping() -> None:
 
 
 def test_allocate_engine_first_then_brake() -> None:
-    ne = PARAMS.engine_ratio
+    ne, eta = PARAMS.engine_ratio, PARAMS.drivetrain_efficiency
     state = (0.0, 0.0, 0.0, 2.0)  # slow: the engine's torque limit applies, not its power
-    ce, cb, tau = allocate(PARAMS, 350.0, state)
-    assert (ce, cb, tau) == pytest.approx((350.0 / ne, 0.0, 350.0))
+    ce, cb, tau = allocate(PARAMS, 350.0, state)  # drive: the wheel gets eta * ne * Ce
+    assert (ce, cb, tau) == pytest.approx((350.0 / (eta * ne), 0.0, 350.0))
+    ce, cb, tau = allocate(PARAMS, -100.0, state)  # overrun: the wheel gets ne * Ce / eta
+    assert (ce, cb, tau) == pytest.approx((-100.0 * eta / ne, 0.0, -100.0))
     ce, cb, tau = allocate(PARAMS, -900.0, state)
-    assert ce == pytest.approx(-PARAMS.max_engine_torque)
-    assert cb == pytest.approx(900.0 - ne * PARAMS.max_engine_torque)
+    assert ce == pytest.approx(-PARAMS.max_engine_braking_torque)
+    assert cb == pytest.approx(900.0 - ne * PARAMS.max_engine_braking_torque / eta)
     assert tau == pytest.approx(-900.0)
-    fast = (0.0, 0.0, 0.0, 30.0)  # 2800 rad/s at the engine: the power limit
-    ce, cb, tau = allocate(PARAMS, -2000.0, fast)
-    assert ce == pytest.approx(-PARAMS.max_engine_power / (ne * 30.0))
+    fast = (0.0, 0.0, 0.0, 30.0)  # 2100 rad/s at the engine: beyond the rev limiter
+    ce, cb, tau = allocate(PARAMS, -2000.0, fast)  # engine braking is limited by its power
+    assert ce == pytest.approx(-PARAMS.max_engine_braking_power / (ne * 30.0))
     assert cb == PARAMS.max_brake_torque
-    assert tau == pytest.approx(ne * ce - PARAMS.max_brake_torque)
+    assert tau == pytest.approx(ne * ce / eta - PARAMS.max_brake_torque)
+    assert allocate(PARAMS, 200.0, fast) == (0.0, 0.0, 0.0)  # no drive beyond the limiter
+    # Every split is one the model applies: the wheel couple is the model's drive couple.
+    for state in ((0.0, 0.0, 0.0, 2.0), (0.2, 0.0, -1.0, 8.0), (0.0, 0.0, 0.5, -3.0)):
+        for request in (-5000.0, -700.0, -30.0, 0.0, 40.0, 400.0, 5000.0):
+            ce, cb, tau = allocate(PARAMS, request, state)
+            ev = MODEL.evaluate(state, ce, cb)
+            assert (ev.engine_torque, ev.brake_torque) == (ce, cb)
+            assert ev.drive_couple - ev.brake_couple == pytest.approx(tau, rel=1e-12,
+                                                                      abs=1e-12)
 
 
 def test_setpoint_timeout() -> None:
@@ -292,10 +317,10 @@ def test_steps_are_reached_without_steady_error() -> None:
     ctl = SpeedController(PARAMS, DEFAULTS)
 
     def sp(t: float) -> float:
-        return 6.0 if t < 12.0 else 12.0
+        return 4.0 if t < 12.0 else 8.0
 
     run = run_closed_loop(MODEL, ctl, sp, 24.0)
-    for t_end, v in ((12.0, 6.0), (24.0, 12.0)):
+    for t_end, v in ((12.0, 4.0), (24.0, 8.0)):
         window = (run.time > t_end - 2.0) & (run.time <= t_end)
         assert np.all(np.abs(run.speed[window] - v) < 0.05), run.speed[window]
     assert np.max(np.abs(run.frame_angle)) < LIMIT
@@ -354,16 +379,17 @@ def test_state_jump_restarts_without_windup() -> None:
 # ------------------------------------------------------------------ no input makes it raise
 
 
-def _assert_within_limits(out: ControlOutput, state: tuple[float, ...]) -> None:
+def _assert_within_limits(out: ControlOutput, state: tuple[float, ...],
+                          params: MonowheelParams = PARAMS) -> None:
     """Every couple of ``out`` is finite and the engine and brake are within the limits."""
     couples = (out.feed_forward, out.feedback, out.slosh, out.tau_request, out.bounds.low,
                out.bounds.high, out.tau_command, out.engine_torque, out.brake_torque)
     assert all(math.isfinite(x) for x in couples), (state, out)
     speed = 0.0
     if all(math.isfinite(x) for x in state):
-        speed = min(max(PARAMS.engine_ratio * (state[3] - state[2]), -1e300), 1e300)
+        speed = min(max(params.engine_ratio * (state[3] - state[2]), -1e300), 1e300)
     # limit_couples leaves couples that are within the limits unchanged.
-    assert limit_couples(PARAMS, out.engine_torque, out.brake_torque, speed) == (
+    assert limit_couples(params, out.engine_torque, out.brake_torque, speed) == (
         out.engine_torque, out.brake_torque), (state, out)
 
 
@@ -434,14 +460,20 @@ def test_beyond_the_limit_the_frame_gets_the_largest_couple_back(psi: float,
     # The issue's probe: a frame beyond the planning angle, at rest or still swinging
     # outwards, gets the largest couple the actuators give towards hanging (drive when it is
     # tilted back, braking when it is tilted forward), finite. The old code raised for these.
+    # 24 m/s is beyond the default vehicle's rev limiter: there it is the vehicle without one
+    # that drives; the default vehicle has only its brake and engine braking (checked below).
+    params = FAST if speed > 20.0 else PARAMS
     for sign in (1.0, -1.0):
         for rate in (0.0, 0.5, 3.0):
-            state = (sign * psi, 0.0, sign * rate, speed / PARAMS.wheel_radius)
-            out = SpeedController(PARAMS, DEFAULTS).update(0.0, state, 0.0)
-            _assert_within_limits(out, state)
-            best = allocate(PARAMS, sign * math.inf, state)[2]
+            state = (sign * psi, 0.0, sign * rate, speed / params.wheel_radius)
+            out = SpeedController(params, DEFAULTS).update(0.0, state, 0.0)
+            _assert_within_limits(out, state, params)
+            best = allocate(params, sign * math.inf, state)[2]
             assert out.tau_command == pytest.approx(best), (state, out)
             assert sign * out.tau_command > 0.0
+    state = (psi, 0.0, 0.0, 24.0 / PARAMS.wheel_radius)  # tilted back beyond the rev limiter
+    assert allocate(PARAMS, math.inf, state) == (0.0, 0.0, 0.0)
+    assert SpeedController(PARAMS, DEFAULTS).update(0.0, state, 0.0).tau_command == 0.0
 
 
 # ------------------------------------------------------------------ coast safety
@@ -449,20 +481,21 @@ def test_beyond_the_limit_the_frame_gets_the_largest_couple_back(psi: float,
 
 def test_coast_tilt_limits() -> None:
     # At rest the coasting frame swings symmetrically: every tilt within the limit is
-    # coast-safe. At top speed drag holds the coasting frame forward, so the braking tilt
-    # that is coast-safe is smaller, and the released frame reaches the limit, not beyond.
+    # coast-safe. At top speed (of the vehicle without a rev limiter) drag holds the coasting
+    # frame forward, so the braking tilt that is coast-safe is smaller, and the released frame
+    # reaches the limit, not beyond.
     limit = DEFAULTS.planning_angle
-    rest = VEH.pendulum((0.0, 0.0, 0.0, 0.0))
+    rest = FAST_VEH.pendulum((0.0, 0.0, 0.0, 0.0))
     low, high = coast_tilt_limits(rest, limit)
     assert (low, high) == pytest.approx((-limit, limit), abs=0.02)
-    v = top_speed(PARAMS)
-    fast = VEH.pendulum((0.3, 0.0, 0.0, v / PARAMS.wheel_radius))
+    v = top_speed(FAST)
+    fast = FAST_VEH.pendulum((0.3, 0.0, 0.0, v / FAST.wheel_radius))
     low, high = coast_tilt_limits(fast, limit)
     assert low == -limit and 0.3 < high < limit - 0.15
-    run = simulate(MODEL, 4.0, initial_state=(high, 0.0, 0.0, v / PARAMS.wheel_radius))
+    run = simulate(FAST_MODEL, 4.0, initial_state=(high, 0.0, 0.0, v / FAST.wheel_radius))
     reach = np.max(np.abs(run.state[:, 0]))
     assert limit - 0.04 < reach <= limit + 0.01  # the reduced model predicts the swing
-    reverse = VEH.pendulum((0.3, 0.0, 0.0, -5.0 / PARAMS.wheel_radius))
+    reverse = FAST_VEH.pendulum((0.3, 0.0, 0.0, -5.0 / FAST.wheel_radius))
     low, high = coast_tilt_limits(reverse, limit)
     assert high == limit and -limit < low  # backwards, drag holds the frame back
 
@@ -494,7 +527,7 @@ def test_bound_is_safe_to_release_at_any_moment() -> None:
     checked = 0
     for _ in range(25):
         state = (rng.uniform(-0.5, 0.5), 0.0, rng.uniform(-1.0, 1.0), rng.uniform(0.0, 32.0))
-        pend = VEH.pendulum(state)
+        pend = FAST_VEH.pendulum(state)
         bounds = frame_bounds(pend, limit, coast_limit=coast)
         if bounds.empty:
             continue
@@ -510,8 +543,8 @@ def test_bound_is_safe_to_release_at_any_moment() -> None:
                 assert peak <= coast + 1e-6, (state, tau, release, peak)
     assert checked >= 15
     # Without the release condition the braking end at top speed is not safe to release.
-    v = top_speed(PARAMS) / PARAMS.wheel_radius
-    pend = VEH.pendulum((0.3, 0.0, 0.5, v))
+    v = top_speed(FAST) / FAST.wheel_radius
+    pend = FAST_VEH.pendulum((0.3, 0.0, 0.5, v))
     plain = frame_bounds(pend, limit).low
     P = pend.pendulum_moment
     peak = max(_swing_released(pend.psi, pend.rate, pend.inertia, P,
@@ -549,32 +582,32 @@ def test_release_from_any_controlled_state_stays_within_max_frame_angle(drag: fl
 
 def test_guard_coasts_while_outpaced_and_resumes() -> None:
     ctl = SpeedController(PARAMS, DEFAULTS)
-    state = cruise_state(10.0)
+    state = cruise_state(8.0)
     limit = DEFAULTS.max_loop_delay
     t = 0.0
     for _ in range(300):
-        out = ctl.update(t, state, 10.0, 0.2 * limit)
+        out = ctl.update(t, state, 8.0, 0.2 * limit)
         t += 0.01
     assert out.mode == MODE_CONTROL and out.engine_torque > 0.0
     integral = ctl._integral
     # Late for less than PERSISTENCE_S (a stall, as the controller works through its queue):
     # no new couple from stale states, whatever they say; the last fresh one, held.
     fresh = (out.engine_torque, out.brake_torque)
-    stale = cruise_state(11.0)  # (within reset_speed_jump: no restart)
+    stale = cruise_state(9.0)  # (within reset_speed_jump: no restart)
     for _ in range(10):
         t += 0.01
-        held = ctl.update(t, stale, 10.0, 1.5 * limit)
+        held = ctl.update(t, stale, 8.0, 1.5 * limit)
         assert held.mode == MODE_HOLDING
         assert (held.engine_torque, held.brake_torque) == fresh
     assert ctl.holds == 10 and ctl.outpaced == 0
     t += 0.01
-    out = ctl.update(t, state, 10.0, 0.5 * limit)
+    out = ctl.update(t, state, 8.0, 0.5 * limit)
     assert out.mode == MODE_CONTROL
     # Late for PERSISTENCE_S of sim time: holding, then coasting, zero couples.
     start = t
     while out.mode != MODE_OUTPACED:
         t += 0.01
-        out = ctl.update(t, state, 10.0, 1.5 * limit)
+        out = ctl.update(t, state, 8.0, 1.5 * limit)
         assert out.mode in (MODE_HOLDING, MODE_OUTPACED)
     assert PERSISTENCE_S - 0.005 <= t - start - 0.01 <= PERSISTENCE_S + 0.015
     assert ctl.outpaced == 1
@@ -583,33 +616,33 @@ def test_guard_coasts_while_outpaced_and_resumes() -> None:
     # coasting.
     for _ in range(50):
         t += 0.01
-        out = ctl.update(t, state, 10.0, 0.1 * limit, (HARD_FACTOR + 0.5) * limit)
+        out = ctl.update(t, state, 8.0, 0.1 * limit, (HARD_FACTOR + 0.5) * limit)
         assert out.mode == MODE_OUTPACED
     # Fresh for RECOVERY_S: control resumes, the reference from the measured speed, the
     # integral kept (it did not integrate meanwhile).
     start = t
     while out.mode == MODE_OUTPACED:
         t += 0.01
-        out = ctl.update(t, state, 10.0, 0.4 * limit, 2.0 * limit)
+        out = ctl.update(t, state, 8.0, 0.4 * limit, 2.0 * limit)
         assert out.mode == MODE_CONTROL or (out.engine_torque, out.brake_torque) == (0.0, 0.0)
     assert RECOVERY_S - 0.015 <= t - start <= RECOVERY_S + 0.025
-    assert out.reference == pytest.approx(10.0, abs=0.05) and ctl._integral == integral
+    assert out.reference == pytest.approx(8.0, abs=0.05) and ctl._integral == integral
     # Beyond HARD_FACTOR times the threshold coasting starts at once, and one fresh update
     # does not end it.
-    assert ctl.update(t + 0.01, state, 10.0, 0.9 * limit).mode == MODE_CONTROL
+    assert ctl.update(t + 0.01, state, 8.0, 0.9 * limit).mode == MODE_CONTROL
     hard = (HARD_FACTOR + 0.1) * limit
-    assert ctl.update(t + 0.02, state, 10.0, hard).mode == MODE_OUTPACED
-    assert ctl.update(t + 0.03, state, 10.0, 0.9 * limit).mode == MODE_OUTPACED
+    assert ctl.update(t + 0.02, state, 8.0, hard).mode == MODE_OUTPACED
+    assert ctl.update(t + 0.03, state, 8.0, 0.9 * limit).mode == MODE_OUTPACED
     assert ctl.outpaced == 2
     # After a reset the sim holds nothing: late then, the controller holds zero.
     late = SpeedController(PARAMS, DEFAULTS)
-    late.update(0.0, state, 10.0, 0.0)
-    out = late.update(0.01, (0.0, 0.0, 0.0, 0.0), 10.0, 1.5 * limit)  # a sim reset, late
+    late.update(0.0, state, 8.0, 0.0)
+    out = late.update(0.01, (0.0, 0.0, 0.0, 0.0), 8.0, 1.5 * limit)  # a sim reset, late
     assert out.reset and out.mode == MODE_HOLDING
     assert (out.engine_torque, out.brake_torque) == (0.0, 0.0)
     # max_loop_delay 0 disables the guard.
     off = SpeedController(PARAMS, check_controller_options({'max_loop_delay': 0.0}))
-    assert off.update(0.0, state, 10.0, 100.0).mode == MODE_CONTROL
+    assert off.update(0.0, state, 8.0, 100.0).mode == MODE_CONTROL
 
 
 def _random_delay(t_from: float, low: float, high: float, seed: int) -> Callable[[int], int]:

@@ -114,21 +114,26 @@ def check_summary_against_header_stamps(run: Path) -> None:
                           other_keys=CONTROLLER_OPTION_NAMES + SIM_OPTION_NAMES)
     typestore = get_typestore(Stores.ROS2_KILTED)
     rows = []
+    engine: dict[int, float] = {}  # stamp -> engine power Ce * engine speed [W]
     with AnyReader([run / 'bag'], default_typestore=typestore) as reader:
-        conns = [c for c in reader.connections if c.topic == '/joint_states']
+        conns = [c for c in reader.connections
+                 if c.topic in ('/joint_states', '/powertrain_states')]
         for conn, _bag_time, raw in reader.messages(connections=conns):
             m: Any = reader.deserialize(raw, conn.msgtype)
-            i, j = list(m.name).index('frame_joint'), list(m.name).index('wheel_joint')
-            rows.append((m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec,
-                         m.position[j], m.velocity[i], m.velocity[j], m.effort[i]))
+            ns = m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
+            if conn.topic == '/powertrain_states':
+                e = list(m.name).index('engine')
+                engine[ns] = m.effort[e] * m.velocity[e]
+                continue
+            j = list(m.name).index('wheel_joint')
+            rows.append((ns, m.position[j]))
     facts = json.loads((run / 'run.json').read_text())
     end = facts['t0_ns'] + round(facts['duration'] * 1e9)  # the summary is of the run only
     rows = sorted(r for r in rows if r[0] <= end)
     t = np.array([r[0] for r in rows]) * 1e-9
     theta2 = np.array([r[1] for r in rows])
-    rel = np.array([r[3] - r[2] for r in rows])
-    wheel_couple = -np.array([r[4] for r in rows]) + params.bearing_damping * rel
-    power = np.clip(wheel_couple * rel, 0.0, None)
+    # The engine's shaft power, as the sim reports it (each state has its powertrain sample).
+    power = np.clip(np.array([engine[r[0]] for r in rows]), 0.0, None)
     energy_kj = float(np.sum(power * np.diff(t, prepend=t[0]))) / 1e3
     distance = params.wheel_radius * float(theta2[-1] - theta2[0])
     assert energy_kj > 1.0 and distance > 10.0  # the profile drives the vehicle

@@ -113,7 +113,8 @@ def test_bad_inputs_give_status_2(tmp_path: Path, capsys: pytest.CaptureFixture[
     assert 'nope.yaml' in capsys.readouterr().err
 
 
-def lagging_bag(path: Path, n: int = 300, applied: Any = None) -> tuple[list[int], int]:
+def lagging_bag(path: Path, n: int = 300, applied: Any = None, powertrain: bool = False
+                ) -> tuple[list[int], int]:
     """Write a bag as a lagging recorder leaves it: bag times bunched, up to 0.8 s ahead.
 
     joint_states / contact_wrench: header stamps every 10 ms from 5 s, sent (publish time,
@@ -121,7 +122,8 @@ def lagging_bag(path: Path, n: int = 300, applied: Any = None) -> tuple[list[int
     cmd_torque: 2 N m sent before the first state, 6 N m sent just after state 150 and
     received at once (its bag time before the lagging states'). Returns the header stamps
     and the index of the first state the 6 N m applies to. ``applied(k)``, if given, is the
-    engine couple the sim reports in its joint efforts at state k (brake off), else 0.
+    engine couple the sim reports in its joint efforts at state k (brake off), else 0; with
+    ``powertrain`` also in ``powertrain_states``, as sim_node publishes it.
     """
     from bag_helpers import TYPESTORE
 
@@ -146,7 +148,8 @@ def lagging_bag(path: Path, n: int = 300, applied: Any = None) -> tuple[list[int
         w2 = 0.05 * k
         effort = np.zeros(2)
         if applied is not None:  # sim_node's frame effort, full model, brake off
-            effort[0] = -(params.engine_ratio * applied(k) - params.bearing_damping * w2)
+            drive = params.drivetrain_efficiency * params.engine_ratio * applied(k)
+            effort[0] = -(drive - params.bearing_damping * w2)
         js = t['sensor_msgs/msg/JointState'](
             header=header(stamp=stamp(stamps[k]), frame_id=''),
             name=['frame_joint', 'wheel_joint'], position=np.array([0.0, 0.0005 * k * k]),
@@ -157,14 +160,25 @@ def lagging_bag(path: Path, n: int = 300, applied: Any = None) -> tuple[list[int
                                                  torque=vec(x=0.0, y=0.0, z=0.0)))
         messages.append(('/joint_states', received[k], sent[k], js))
         messages.append(('/contact_wrench', received[k], sent[k], wrench))
+        if powertrain and applied is not None:
+            ce = applied(k)
+            drive = params.drivetrain_efficiency * params.engine_ratio * ce
+            messages.append(('/powertrain_states', received[k], sent[k],
+                             t['sensor_msgs/msg/JointState'](
+                header=header(stamp=stamp(stamps[k]), frame_id=''),
+                name=['engine', 'drivetrain', 'brake'], position=np.array([]),
+                velocity=np.array([params.engine_ratio * w2, w2, w2]),
+                effort=np.array([ce, drive, 0.0]))))
         if k == 150:
             messages.append(('/cmd_torque', stamps[k], sent[k] + 1_000_000,
                              t['std_msgs/msg/Float64'](data=6.0)))
     messages.sort(key=lambda m: m[1])
-    write_record_bag(path, messages, topics={
-        '/joint_states': 'sensor_msgs/msg/JointState',
-        '/contact_wrench': 'geometry_msgs/msg/WrenchStamped',
-        '/cmd_torque': 'std_msgs/msg/Float64'})
+    topics = {'/joint_states': 'sensor_msgs/msg/JointState',
+              '/contact_wrench': 'geometry_msgs/msg/WrenchStamped',
+              '/cmd_torque': 'std_msgs/msg/Float64'}
+    if powertrain:
+        topics['/powertrain_states'] = 'sensor_msgs/msg/JointState'
+    write_record_bag(path, messages, topics=topics)
     return stamps, 151
 
 
@@ -231,11 +245,13 @@ def test_read_only_out_gives_one_line(tmp_path: Path) -> None:
         f'plot: error: cannot write {mnt}/fig.png: Read-only file system']
 
 
-def test_engine_couple_is_what_the_sim_applied(tmp_path: Path) -> None:
-    """The joint efforts say what the sim applied, whatever the commands' delivery.
+@pytest.mark.parametrize('powertrain', [True, False])
+def test_engine_couple_is_what_the_sim_applied(tmp_path: Path, powertrain: bool) -> None:
+    """powertrain_states (or, in an older bag, the joint efforts) say what the sim applied.
 
     Here the sim applied 6 N m from state 151 but, as if its command timeout had struck,
-    nothing over states 200 to 219: the couples and the engine's work follow the efforts.
+    nothing over states 200 to 219: the couples and the engine's work follow what the sim
+    reports, not the commands.
     """
     from monowheel_sim.model import MonowheelParams
 
@@ -245,8 +261,10 @@ def test_engine_couple_is_what_the_sim_applied(tmp_path: Path) -> None:
         return 0.0 if 200 <= k < 220 else (6.0 if k >= 151 else 2.0)
 
     bag = tmp_path / 'bag'
-    stamps, _ = lagging_bag(bag, applied=applied)
+    stamps, _ = lagging_bag(bag, applied=applied, powertrain=powertrain)
     data = plot.read_bag(bag, params)
+    assert data.engine_source == ('powertrain_states' if powertrain
+                                  else "the frame joint's effort")
     expected = np.array([applied(k) for k in range(len(stamps))])
     assert data.engine_torque == pytest.approx(expected, abs=1e-9)
     t = (np.array(stamps) - stamps[0]) * 1e-9

@@ -61,8 +61,8 @@ from monowheel_sim.nodes.messages import Sample, joint_efforts
 DOMAIN = domain_id_for(__name__)
 DT = 1e-3
 STEP_NS = 1_000_000
-STATE_TOPICS = {'joint_states': JointState, 'odom': Odometry, 'wheel_pose': PoseStamped,
-                'contact_wrench': WrenchStamped}
+STATE_TOPICS = {'joint_states': JointState, 'powertrain_states': JointState, 'odom': Odometry,
+                'wheel_pose': PoseStamped, 'contact_wrench': WrenchStamped}
 MODEL = MonowheelModel(MonowheelParams())
 
 
@@ -152,6 +152,7 @@ def offline(k0: int, k_end: int, torque: dict[range, float] | None = None,
 def test_topic_names_and_types(probe: Probe, rt: NodeProcess) -> None:
     expected = {
         '/rt/joint_states': 'sensor_msgs/msg/JointState',
+        '/rt/powertrain_states': 'sensor_msgs/msg/JointState',
         '/rt/odom': 'nav_msgs/msg/Odometry',
         '/rt/wheel_pose': 'geometry_msgs/msg/PoseStamped',
         '/rt/contact_wrench': 'geometry_msgs/msg/WrenchStamped',
@@ -227,6 +228,20 @@ def test_torque_step_reproduces_the_offline_simulation(probe: Probe, rt: NodePro
             effort = joint_efforts(MODEL, Sample(0, tuple(x), couples, ev))
             assert list(msg.effort) == pytest.approx(effort, rel=1e-12, abs=1e-9)
             compared += 1
+    # powertrain_states: what acted, after the envelope and the drivetrain's losses.
+    powertrain = 0
+    for msg in probe.messages('/rt/powertrain_states'):
+        k = step_of(msg)
+        if k_r < k <= k_end:
+            x = tuple(ref.state[k - k_r])
+            ev = MODEL.evaluate(x, ref.engine_torque[k - k_r - 1], ref.brake_torque[k - k_r - 1])
+            assert list(msg.name) == ['engine', 'drivetrain', 'brake']
+            assert list(msg.position) == []
+            assert list(msg.velocity) == [ev.engine_speed, x[3] - x[2], x[3] - x[2]]
+            assert list(msg.effort) == [ev.engine_torque, ev.drive_couple, ev.brake_couple]
+            assert ev.engine_torque == (8.0 if k_c < k <= k_c + 500 else 0.0)
+            powertrain += 1
+    assert powertrain >= 50
     assert compared >= 50
     assert ref.state[k_c + 500 - k_r][3] > 0.1, 'the torque moved the wheel'
     # The timeout (sim time, 0.5 s) zeroed the command and is reported.

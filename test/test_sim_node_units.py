@@ -122,7 +122,7 @@ def test_stepper_reproduces_simulate_with_commands_and_timeouts() -> None:
 
     ref = simulate(MODEL, 1.0, dt=1e-3, engine_torque=ce, brake_torque=cb)
     assert [list(s) for s in states] == ref.state.tolist()
-    assert sim.applied == (ref.engine_torque[999], ref.brake_torque[999])
+    assert sim.last_request == (ref.engine_torque[999], ref.brake_torque[999])
     assert sim.torque.timed_out and sim.brake.timed_out
 
 
@@ -142,7 +142,7 @@ def test_run_in_chunks_is_step_by_step() -> None:
         assert chunked.run(b - a) == b - a
         if a == 137:  # the torque times out at 187, inside this chunk
             assert chunked.torque.timed_out
-    assert (chunked.k, chunked.state, chunked.applied) == (one.k, one.state, one.applied)
+    assert (chunked.k, chunked.state, chunked.last_request) == (one.k, one.state, one.last_request)
     assert chunked.torque.timed_out and chunked.brake.timed_out
     frozen = Stepper(MODEL, 1e-3, (0.0, 0.0, 0.0, 1e200))
     assert frozen.run(5) == 0 and frozen.k == 0 and 'step 0' in (frozen.failure or '')
@@ -193,8 +193,9 @@ def test_joint_efforts_are_the_couples_between_the_bodies() -> None:
     ev = sample.evaluation
     # The internal couples cancel; what is left is the ground's rolling resistance.
     assert frame + wheel == pytest.approx(-ev.rolling_couple, abs=1e-9)
-    ne = MODEL.params.engine_ratio
-    assert wheel == pytest.approx(ne * 6.0 - ev.brake_couple - 0.5 * (1.5 - 0.3)
+    ne, eta = MODEL.params.engine_ratio, MODEL.params.drivetrain_efficiency
+    assert ev.drive_couple == pytest.approx(eta * ne * 6.0)  # drive: after the losses
+    assert wheel == pytest.approx(ev.drive_couple - ev.brake_couple - 0.5 * (1.5 - 0.3)
                                   - ev.rolling_couple)
     paper = MonowheelModel(MonowheelParams(), 'paper')
     s = Sample(0, sample.state, (6.0, 0.0), paper.evaluate(sample.state, 6.0, 0.0))

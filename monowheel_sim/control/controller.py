@@ -85,7 +85,7 @@ from .vehicle import VehicleConstants
 __all__ = ['HARD_FACTOR', 'MAX_STATE_RATE', 'MODE_CONTROL', 'MODE_HOLDING', 'MODE_INVALID',
            'MODE_OUTPACED',
            'PERSISTENCE_S', 'RECOVERY_S', 'ControlOutput', 'SetpointTimeout', 'SpeedController',
-           'allocate', 'couple_range']
+           'allocate', 'couple_range', 'engine_wheel_couple']
 
 #: A gap between two state samples longer than this [s] restarts the controller.
 MAX_GAP_S = 1.0
@@ -166,39 +166,67 @@ class ControlOutput:
 def couple_range(params: MonowheelParams) -> tuple[float, float]:
     """Return the widest wheel couple the actuators can give [N m], (lowest, highest).
 
-    ``ne * max_engine_torque + max_brake_torque`` either way (the engine at a standstill, the
-    brake in whichever direction the wheel turns relative to the frame); :func:`allocate`
-    gives what the state allows of it.
+    The larger of the engine's widest wheel couples, ``eta * ne * max_engine_torque`` in drive
+    and ``ne * max_engine_braking_torque / eta`` in engine braking (the drivetrain's losses,
+    ``eta`` = ``drivetrain_efficiency``), plus ``max_brake_torque``, either way (the engine at
+    a standstill, the brake in whichever direction the wheel turns relative to the frame);
+    :func:`allocate` gives what the state allows of it.
     """
-    top = params.engine_ratio * params.max_engine_torque + params.max_brake_torque
+    p = params
+    eta, ne = p.drivetrain_efficiency, p.engine_ratio
+    engine = max(eta * ne * p.max_engine_torque, ne * p.max_engine_braking_torque / eta)
+    top = engine + p.max_brake_torque
     return -top, top
+
+
+def engine_wheel_couple(params: MonowheelParams, engine_torque: float, relative: float
+                        ) -> float:
+    """Return the drivetrain's couple on the wheel [N m] for the engine couple Ce [N m].
+
+    ``relative`` [rad/s] is theta2' - theta1'. ``eta * ne * Ce`` in drive (Ce turns the engine
+    the way it goes; at ``relative`` = 0 a forward Ce) and ``ne * Ce / eta`` in overrun (the
+    wheel drives the engine against its couple): the model's law
+    (:func:`~monowheel_sim.model.dynamics.transmitted`, ``docs/model.md``).
+    """
+    side = -1.0 if relative < 0.0 else 1.0
+    ne, eta = params.engine_ratio, params.drivetrain_efficiency
+    if engine_torque * side > 0.0:
+        return ne * (engine_torque * eta)
+    return ne * (engine_torque / eta)
 
 
 def allocate(params: MonowheelParams, tau: float, state: Sequence[float]
              ) -> tuple[float, float, float]:
     """Split a wheel couple ``tau`` [N m] into engine Ce and brake Cb [N m]; return the couple.
 
-    The engine gives ``ne * Ce`` either way (engine braking included) within its torque and
-    power limits at the current engine speed ``ne * (theta2' - theta1')``; the brake gives the
-    braking beyond that, ``-Cb`` while the wheel turns forward relative to the frame (``+Cb``
-    backwards; at zero relative speed it holds). Returns (Ce, Cb, ne * Ce -+ Cb), finite and
-    within :func:`~monowheel_sim.model.limit_couples` for any ``tau`` (infinite ones too) and
-    any finite rates; a NaN ``tau`` gives zero couples.
+    The engine gives what it can of ``tau`` (drive, and engine braking or regeneration) within
+    its envelope at the current engine speed ``ne * (theta2' - theta1')``
+    (:func:`~monowheel_sim.model.limit_couples`: torque, power, torque-speed table, rev
+    limiter, braking limits) through the drivetrain's losses (:func:`engine_wheel_couple`); the
+    brake gives the braking beyond that, ``-Cb`` while the wheel turns forward relative to the
+    frame (``+Cb`` backwards; at zero relative speed it holds). Returns (Ce, Cb, the wheel
+    couple they give), finite and within :func:`~monowheel_sim.model.limit_couples` for any
+    ``tau`` (infinite ones too) and any finite rates; a NaN ``tau`` gives zero couples.
     """
-    ne = params.engine_ratio
+    p = params
+    ne, eta = p.engine_ratio, p.drivetrain_efficiency
     relative = state[3] - state[2]
     # A product of huge finite rates can overflow; limit_couples wants a finite speed, and
     # at that speed the power limit leaves no engine couple anyway.
     engine_speed = min(max(ne * relative, -1e300), 1e300)
     if math.isnan(tau):
         tau = 0.0
-    ce_max, _ = limit_couples(params, params.max_engine_torque, 0.0, engine_speed)
-    ce = min(max(tau / ne, -ce_max), ce_max)
-    rest = tau - ne * ce
     direction = -1.0 if relative < 0.0 else 1.0  # brake couple on the wheel is -direction*Cb
-    cb = min(-rest * direction, params.max_brake_torque) if rest * direction < 0.0 else 0.0
-    ce, cb = limit_couples(params, ce, cb, engine_speed)
-    return ce, cb, ne * ce - direction * cb
+    # The engine couple that would give tau through the drivetrain, held within the largest
+    # couple of either kind (so that the envelope gets a finite request), then the envelope.
+    wanted = tau / (eta * ne) if tau * direction > 0.0 else tau * eta / ne
+    largest = max(p.max_engine_torque, p.max_engine_braking_torque)
+    wanted = min(max(wanted, -largest), largest)
+    ce, _ = limit_couples(p, wanted, 0.0, engine_speed)
+    rest = tau - engine_wheel_couple(p, ce, relative)
+    cb = min(-rest * direction, p.max_brake_torque) if rest * direction < 0.0 else 0.0
+    ce, cb = limit_couples(p, ce, cb, engine_speed)
+    return ce, cb, engine_wheel_couple(p, ce, relative) - direction * cb
 
 
 class SetpointTimeout:
@@ -507,17 +535,16 @@ class SpeedController:
             # Late: a couple computed now, from a stale state, would take effect at a state it
             # was not chosen for. The last one computed from a fresh state was safe to hold.
             self.holds += 1
-            ne = p.engine_ratio
             relative = state[3] - state[2]
-            engine_speed = min(max(ne * relative, -1e300), 1e300)
+            engine_speed = min(max(p.engine_ratio * relative, -1e300), 1e300)
             ce, cb = limit_couples(p, *self._held, engine_speed)
-            tau = ne * ce - (-1.0 if relative < 0.0 else 1.0) * cb
+            tau = engine_wheel_couple(p, ce, relative) - (-1.0 if relative < 0.0 else 1.0) * cb
             return self._output(time, setpoint, speed, veh.psi(state[0]), ce, cb, tau,
                                 MODE_HOLDING, reset, loop_delay, remapped)
 
         pendulum = veh.pendulum(state)
         fade = min(1.0, abs(speed) / FEED_FORWARD_FADE_SPEED)
-        external = fade * veh.external_couple(speed)
+        external = fade * veh.frame_external(speed)
         a_low, a_high = -math.inf, math.inf
         if o.supervisor_enabled:
             # Quasi-static tilts within max_tilt_command whose coasting swing stays within

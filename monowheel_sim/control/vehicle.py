@@ -17,7 +17,8 @@ Everything here follows ``docs/model.md`` (full variant) and the signs of
 :mod:`monowheel_sim.model.dynamics`:
 
 * ``tau`` is the **wheel couple** [N m] of the drivetrain on the wheel, forward positive: the
-  engine gives ``ne * Ce``, the brake ``-Cb`` while the wheel turns forward relative to the
+  engine gives ``eta * ne * Ce`` in drive and ``ne * Ce / eta`` in overrun (``eta`` the
+  drivetrain's efficiency), the brake ``-Cb`` while the wheel turns forward relative to the
   frame. The frame receives ``-tau`` (a drive couple tilts it forward, theta1 < 0; braking
   tilts it backward, theta1 > 0).
 * ``psi`` is the frame's angle from hanging, ``psi = alpha + theta1 - pi/2`` wrapped to
@@ -27,14 +28,17 @@ Everything here follows ``docs/model.md`` (full variant) and the signs of
 Eliminating the wheel's acceleration from the two equations of motion (paper eq. 18,
 corrected) leaves the frame as a pendulum driven by the wheel couple::
 
-    I_eff * theta1'' = -P sin(psi) - k * tau + k * D + (m12 / m22) * (C_ext - V)
+    I_eff * theta1'' = -P sin(psi) - k * tau + k * D + (m12 / m22) * (C_ext - V) - H
 
     I_eff = det(M) / m22,   k = (m22 + m12) / m22,   D = c * (theta2' - theta1'),
-    C_ext = s * (M1 + M2) * g * sign(v) + R * kS * v |v|,   V = M1 R rho1 cos(phi) theta1'^2
+    C_ext = s * (M1 + M2) * g * sign(v) + R * kS * v |v|,   V = M1 R rho1 cos(phi) theta1'^2,
+    H = (h - R) * kS * v |v|
 
 (``D`` the bearing damping, ``C_ext`` the external resisting couple with the static normal
-force, ``V`` the velocity product of the wheel equation). The controller's supervisor works on
-that reduced pendulum, with its coefficients evaluated at the current state.
+force, ``V`` the velocity product of the wheel equation, ``H`` the moment about the axle of the
+air drag acting at the height ``h`` above the road, ``effective_drag_height``, on the frame).
+The controller's supervisor works on that reduced pendulum, with its coefficients evaluated at
+the current state.
 """
 
 from __future__ import annotations
@@ -59,9 +63,9 @@ class FramePendulum:
     """The frame's reduced pendulum at one state (SI units; see the module docstring).
 
     ``external`` is the couple on the frame [N m] that does not depend on ``tau``:
-    ``k * D + (m12 / m22) * (C_ext - V)``. The frame's total non-gravity couple is
+    ``k * D + (m12 / m22) * (C_ext - V) - H``. The frame's total non-gravity couple is
     ``external - k * tau``. ``coast`` [N m] is the part of ``external`` that a coasting vehicle
-    (tau = 0) holds for many swings: ``k * c * theta2' + (m12 / m22) * C_ext``, without the
+    (tau = 0) holds for many swings: ``k * c * theta2' + (m12 / m22) * C_ext - H``, without the
     frame rate's share of the bearing damping (it only takes energy out) and without the
     velocity product ``V`` (the wheel's reaction to the swing, which averages out over it).
     """
@@ -139,6 +143,20 @@ class VehicleConstants:
         rolling = math.copysign(rolling, speed) if speed != 0.0 else 0.0
         return rolling + p.wheel_radius * p.air_drag_coefficient * speed * abs(speed)
 
+    def frame_external(self, speed: float) -> float:
+        """C_ext + H [N m]: what the frame balances against gravity in a steady state."""
+        return self.external_couple(speed) + self.drag_moment(speed)
+
+    def drag_moment(self, speed: float) -> float:
+        """H = (h - R) * kS * v |v| [N m]: the air drag's moment about the axle on the frame.
+
+        ``h`` is the drag height (``effective_drag_height``); 0 when drag acts at the wheel
+        centre. A positive H tilts the frame forward, like a drive couple.
+        """
+        p = self.params
+        arm = p.effective_drag_height - p.wheel_radius
+        return arm * p.air_drag_coefficient * speed * abs(speed)
+
     def pendulum(self, state: Sequence[float]) -> FramePendulum:
         """Return the frame's reduced pendulum at a state (theta1, theta2, theta1', theta2')."""
         th1, _, w1, w2 = state
@@ -150,8 +168,9 @@ class VehicleConstants:
         damping = p.bearing_damping * (w2 - w1)
         c_ext = self.external_couple(p.wheel_radius * w2)
         velocity_product = self.m12s * math.cos(phi) * w1 * w1
-        external = k * damping + (m12 / self.m22) * (c_ext - velocity_product)
-        coast = k * p.bearing_damping * w2 + (m12 / self.m22) * c_ext
+        drag_moment = self.drag_moment(p.wheel_radius * w2)
+        external = k * damping + (m12 / self.m22) * (c_ext - velocity_product) - drag_moment
+        coast = k * p.bearing_damping * w2 + (m12 / self.m22) * c_ext - drag_moment
         return FramePendulum(self.psi(th1), w1, det / self.m22, k, external,
                              self.pendulum_moment, coast)
 
@@ -160,16 +179,17 @@ class VehicleConstants:
     def cruise_couple(self, speed: float) -> float:
         """Wheel couple [N m] that holds ``speed`` [m/s] steady (``model.cruise``), signed.
 
-        ``ne * Ce`` of :func:`monowheel_sim.model.cruise`: rolling resistance, air drag and the
-        bearing loss. Beyond the frame's pendulum moment (no steady cruise) it is capped there.
+        What the drivetrain gives the wheel in :func:`monowheel_sim.model.cruise`, ``eta * ne *
+        Ce``: rolling resistance, air drag and the bearing loss. Beyond the frame's pendulum
+        moment (no steady cruise) it is capped there.
         """
+        p = self.params
         v = abs(speed)
         try:
-            ce = cruise(self.params, v).engine_torque
+            tau = p.drivetrain_efficiency * self.ne * cruise(p, v).engine_torque
         except ValueError:
-            ce = (self.pendulum_moment
-                  + self.params.bearing_damping * v / self.params.wheel_radius) / self.ne
-        return math.copysign(self.ne * ce, speed)
+            tau = self.pendulum_moment + p.bearing_damping * v / p.wheel_radius
+        return math.copysign(tau, speed)
 
     def acceleration_couple(self, acceleration: float) -> float:
         """Extra wheel couple [N m] for a steady acceleration [m/s^2] (frame at rest relative).
@@ -187,12 +207,13 @@ class VehicleConstants:
                           external: float | None = None) -> float:
         """Frame angle from hanging [rad] at ``speed`` [m/s] and steady ``acceleration``.
 
-        With theta1'' = 0 the frame balances gravity against the external couple and the
-        vehicle's acceleration: ``-P sin(psi) = C_ext + (m12 + m22) * a / R`` (erratum 3 of
-        docs/model.md for a = 0; m12 at hanging). ``external`` replaces C_ext(speed) [N m].
-        Beyond the pendulum moment it returns -+pi/2 (no steady state exists).
+        With theta1'' = 0 the frame balances gravity against the external couple, the drag's
+        moment and the vehicle's acceleration: ``-P sin(psi) = C_ext + H + (m12 + m22) * a / R``
+        (erratum 3 of docs/model.md for a = 0; m12 at hanging). ``external`` replaces
+        C_ext(speed) + H(speed) [N m] (:meth:`frame_external`). Beyond the pendulum moment it
+        returns -+pi/2 (no steady state exists).
         """
-        c_ext = self.external_couple(speed) if external is None else external
+        c_ext = self.frame_external(speed) if external is None else external
         couple = c_ext + self.tilt_inertia * acceleration / self.params.wheel_radius
         ratio = max(-1.0, min(1.0, couple / self.pendulum_moment))
         return -math.asin(ratio)
@@ -200,7 +221,8 @@ class VehicleConstants:
     def acceleration_at_tilt(self, psi: float, external: float) -> float:
         """Inverse of :meth:`quasi_static_tilt`: the steady acceleration [m/s^2] at tilt psi.
 
-        ``external`` is the external couple C_ext [N m]; ``psi`` in [-pi/2, pi/2] [rad].
+        ``external`` is the frame's external couple C_ext + H [N m] (:meth:`frame_external`);
+        ``psi`` in [-pi/2, pi/2] [rad].
         """
         couple = -self.pendulum_moment * math.sin(psi) - external
         return couple * self.params.wheel_radius / self.tilt_inertia

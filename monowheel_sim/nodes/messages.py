@@ -50,6 +50,7 @@ except ImportError:
 __all__ = [
     'JOINT_NAMES',
     'ODOM_VARIANCE',
+    'POWERTRAIN_NAMES',
     'TF_AVAILABLE',
     'Frames',
     'Sample',
@@ -64,6 +65,15 @@ __all__ = [
 
 #: Joint names of ``joint_states``, in state order: the frame (theta1), the wheel (theta2).
 JOINT_NAMES = ('frame_joint', 'wheel_joint')
+
+#: Names of ``powertrain_states`` (sensor_msgs/JointState, no positions): ``engine`` (velocity:
+#: the engine speed relative to the frame [rad/s]; effort: the engine's couple Ce on its shaft
+#: after its envelope [N m]), ``drivetrain`` (velocity: theta2' - theta1' [rad/s]; effort: the
+#: drivetrain's couple on the wheel [N m], after its losses; the frame gets the opposite) and
+#: ``brake`` (velocity: theta2' - theta1'; effort: the brake's couple on the frame [N m],
+#: positive when the wheel turns forward relative to the frame; the wheel gets the opposite).
+#: Paper variants: the engine speed is ne * theta2' and the drivetrain acts on the wheel only.
+POWERTRAIN_NAMES = ('engine', 'drivetrain', 'brake')
 
 #: Whether tf2_msgs is importable, i.e. whether :meth:`StateMessages.tf` can build /tf messages.
 TF_AVAILABLE = TFMessage is not None
@@ -116,16 +126,14 @@ def joint_efforts(model: MonowheelModel, sample: Sample) -> tuple[float, float]:
     on the wheel also the ground's rolling-resistance couple. Gravity and the contact force Fx
     are not joint efforts and are left out. In the ``paper`` variant the engine acts on the
     wheel only and the brake is merged into the wheel's resisting couple, so the frame's effort
-    is 0.
+    is 0. The drivetrain's couple is the one after its losses (``Evaluation.drive_couple``).
     """
-    ce = sample.couples[0]
     ev = sample.evaluation
-    ne = model.params.engine_ratio
     if model.variant == 'full':
         w1, w2 = sample.state[2], sample.state[3]
-        internal = ne * ce - ev.brake_couple - model.params.bearing_damping * (w2 - w1)
+        internal = ev.drive_couple - ev.brake_couple - model.params.bearing_damping * (w2 - w1)
         return -internal, internal - ev.rolling_couple
-    return 0.0, ne * ce - ev.rolling_couple
+    return 0.0, ev.drive_couple - ev.rolling_couple
 
 
 def _diagonal(variance: float) -> list[float]:
@@ -159,6 +167,13 @@ class StateMessages:
         self._position = self._joints.position
         self._velocity = self._joints.velocity
         self._effort = self._joints.effort
+        self._powertrain = JointState()
+        self._powertrain.header.stamp = self._stamp
+        self._powertrain.name = list(POWERTRAIN_NAMES)
+        self._powertrain.velocity = array('d', (0.0, 0.0, 0.0))
+        self._powertrain.effort = array('d', (0.0, 0.0, 0.0))
+        self._pt_velocity = self._powertrain.velocity
+        self._pt_effort = self._powertrain.effort
         self._odom = Odometry()
         self._odom.header.stamp = self._stamp
         self._odom.pose.pose.orientation.w = 1.0
@@ -209,6 +224,19 @@ class StateMessages:
         self._velocity[0], self._velocity[1] = w1, w2
         self._effort[0], self._effort[1] = joint_efforts(self.model, sample)
         return self._joints
+
+    def powertrain_state(self, sample: Sample) -> JointState:
+        """sensor_msgs/JointState ``powertrain_states``: the couples that act.
+
+        See :data:`POWERTRAIN_NAMES`: after the engine's envelope and the drivetrain's losses.
+        """
+        ev = sample.evaluation
+        relative = sample.state[3] - sample.state[2]
+        self._set_sample_stamp(sample.stamp_ns)
+        velocity, effort = self._pt_velocity, self._pt_effort
+        velocity[0], velocity[1], velocity[2] = ev.engine_speed, relative, relative
+        effort[0], effort[1], effort[2] = ev.engine_torque, ev.drive_couple, ev.brake_couple
+        return self._powertrain
 
     def odometry(self, sample: Sample) -> Odometry:
         """nav_msgs/Odometry ``odom`` -> ``base_link`` (wheel centre), twist in ``base_link``.

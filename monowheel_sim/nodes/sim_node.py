@@ -199,6 +199,7 @@ class SimNode(Node):
         self._pub_clock = (self.create_publisher(ClockMsg, '/clock', QOS_CLOCK)
                            if opts.publish_clock else None)
         self._pub_joints = self.create_publisher(JointState, 'joint_states', QOS_STATE)
+        self._pub_powertrain = self.create_publisher(JointState, 'powertrain_states', QOS_STATE)
         self._pub_odom = self.create_publisher(Odometry, 'odom', QOS_STATE)
         self._pub_wheel = self.create_publisher(PoseStamped, 'wheel_pose', QOS_STATE)
         self._pub_wrench = self.create_publisher(WrenchStamped, 'contact_wrench', QOS_STATE)
@@ -206,6 +207,7 @@ class SimNode(Node):
         self._pub_diag = self.create_publisher(DiagnosticArray, 'diagnostics', QOS_STATE)
         self._state_streams: tuple[tuple[Any, Any], ...] = (
             (self._pub_joints, self._msgs.joint_state),
+            (self._pub_powertrain, self._msgs.powertrain_state),
             (self._pub_odom, self._msgs.odometry),
             (self._pub_wheel, self._msgs.wheel_pose),
             (self._pub_wrench, self._msgs.contact_wrench),
@@ -406,9 +408,8 @@ class SimNode(Node):
 
     def _sample(self) -> messages.Sample:
         sim = self._sim
-        ce, cb = sim.applied
-        ev = self._model.evaluate(sim.state, ce, cb)
-        return messages.Sample(self.stamp_ns(sim.k), sim.state, sim.applied, ev)
+        ev = self._model.evaluate(sim.state, *sim.last_request)
+        return messages.Sample(self.stamp_ns(sim.k), sim.state, sim.last_request, ev)
 
     def _subscribed(self) -> tuple[bool, ...]:
         """Whether each of ``_polled`` has a subscriber (polled every SUBSCRIBERS_POLL_NS).
@@ -514,6 +515,7 @@ class SimNode(Node):
                 'cpu_s_per_sim_s': cpu / sim_s if sim_s > 0 else 0.0,
             })
         rejected = sim.rejected - w.rejected
+        applied = self._model.evaluate(sim.state, *sim.last_request)
         timed_out = [c.name for c in (sim.torque, sim.brake) if c.timed_out]
         cmd_msg = []
         if rejected:
@@ -529,8 +531,10 @@ class SimNode(Node):
                 'cmd_brake': sim.brake.value,
                 'cmd_brake_step': -1 if sim.brake.received_step is None
                 else sim.brake.received_step,
-                'applied_engine_torque': sim.applied[0],
-                'applied_brake_torque': sim.applied[1],
+                'applied_engine_torque': applied.engine_torque,
+                'applied_brake_torque': applied.brake_torque,
+                'engine_speed': applied.engine_speed,
+                'engine_limit': applied.engine_limit,
                 'rejected_total': sim.rejected,
                 'timeouts_total': self._timeouts,
             })

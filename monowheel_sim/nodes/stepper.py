@@ -20,8 +20,8 @@ counter ``k`` (floats are never accumulated), which is exactly the time grid of
 :func:`monowheel_sim.model.simulate`, so the node reproduces the offline reference bit for bit:
 
 * a command received while the simulation is at step ``k`` is held from step ``k`` on;
-* before each step the held command passes :func:`~monowheel_sim.model.limit_couples` at the
-  state of the step's start, as :func:`~monowheel_sim.model.simulate` does;
+* the held command is the request over each step, as in :func:`~monowheel_sim.model.simulate`:
+  the integrator applies the vehicle's limits at every instant of the step;
 * ``cmd_timeout`` is counted in whole steps of sim time since the command was received.
 """
 
@@ -31,7 +31,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 import math
 
-from ..model import InputError, MonowheelModel, State, limit_couples
+from ..model import InputError, MonowheelModel, State
 from ..model.integrator import advance
 
 __all__ = ['Command', 'CommandError', 'Stepper']
@@ -76,8 +76,12 @@ class Command:
 class Stepper:
     """The simulation's state, step counter, commands and fault status.
 
-    ``applied`` holds the limited couples (Ce, Cb) used over the last step: the state topics
-    report the state at ``t_k`` with the couples that acted up to it (the left limit).
+    ``last_request`` holds the couples (Ce, Cb) requested over the last step: the commands held,
+    0 once timed out, a negative brake as 0, exactly what :func:`~monowheel_sim.model.simulate`
+    passes to the integrator, which applies the vehicle's limits (the engine's envelope, the
+    rev limiter, the brake's maximum) at every instant of the step. The state topics report the
+    state at ``t_k`` with the couples that acted up to it (the left limit):
+    :meth:`~monowheel_sim.model.MonowheelModel.evaluate` of ``last_request`` at that state.
     """
 
     def __init__(self, model: MonowheelModel, dt: float, initial_state: Sequence[float],
@@ -91,7 +95,7 @@ class Stepper:
         self.brake = Command('cmd_brake')
         self.timeout_steps = 0
         self.set_timeout(cmd_timeout)
-        self.applied: tuple[float, float] = (0.0, 0.0)
+        self.last_request: tuple[float, float] = (0.0, 0.0)
         self.failure: str | None = None  # set when the state became non-finite: frozen
         self.rejected = 0
 
@@ -149,25 +153,29 @@ class Stepper:
         if self.failure is not None or n <= 0:
             return 0
         model, dt = self.model, self.dt
-        params, engine_speed = model.params, model.engine_speed
         isfinite = math.isfinite
         ce_held, ce_end = self.torque.window(self.timeout_steps)
         cb_held, cb_end = self.brake.window(self.timeout_steps)
         k0 = k = self.k
         k_stop = k0 + n
-        x, applied = self.state, self.applied
+        x, request = self.state, self.last_request
         try:
             while k < k_stop:
-                ce, cb = limit_couples(params, ce_held if k < ce_end else 0.0,
-                                       cb_held if k < cb_end else 0.0, engine_speed(x))
+                ce = ce_held if k < ce_end else 0.0
+                cb = cb_held if k < cb_end else 0.0
+                if cb < 0.0:
+                    cb = 0.0  # the brake's range is [0, max_brake_torque], as in simulate
                 # Commands were validated on arrival, the state is checked below: no re-check.
+                # The limits act inside the step (clamping here first would lose the instant
+                # at which a bound changes within it, e.g. the engine speed coming back below
+                # the rev limiter).
                 new = advance(model, x, ce, cb, dt)
                 if not (isfinite(new[0]) and isfinite(new[1]) and isfinite(new[2])
                         and isfinite(new[3])):
                     self.failure = (f'step {k} (t = {k * dt:.6f} s): non-finite state '
                                     f'{new!r}')
                     break
-                x, applied = new, (ce, cb)
+                x, request = new, (ce, cb)
                 k += 1
         except (ArithmeticError, ValueError) as exc:
             self.failure = f'step {k} (t = {k * dt:.6f} s): {exc}'
@@ -177,13 +185,13 @@ class Stepper:
             self.torque.timed_out = True
         if last >= cb_end > -math.inf:
             self.brake.timed_out = True
-        self.k, self.state, self.applied = k, x, applied
+        self.k, self.state, self.last_request = k, x, request
         return k - k0
 
     def reset(self, initial_state: Sequence[float]) -> None:
         """Back to ``initial_state`` with commands cleared and any fault cleared; k continues."""
         self.state = self.model.check_state(initial_state)
-        self.applied = (0.0, 0.0)
+        self.last_request = (0.0, 0.0)
         self.failure = None
         for cmd in (self.torque, self.brake):
             cmd.value, cmd.received_step, cmd.timed_out, cmd.reported = 0.0, None, False, False

@@ -21,7 +21,7 @@ into a rosbag2 bag (MCAP) with the ``record`` tool's recorder
 :func:`~monowheel_sim.tools.plot.plot_run`) and a summary table (printed, and ``summary.txt``)
 into a fresh run directory, whose path it prints. Headless; the sim runs faster than real time.
 
-The default profile pulls away, cruises at 8 and 15 m/s, runs towards top speed and then
+The default profile pulls away, cruises at 4 and 8 m/s, runs towards top speed and then
 asks for a hard stop (set-point 0) that, without the controller's supervisor, would loop the
 rider (``--no-supervisor`` shows it).
 
@@ -66,8 +66,9 @@ from .schedule import parse_schedule, value_at
 __all__ = ['DEFAULT_PROFILE', 'TOPICS', 'DemoData', 'main', 'parse_profile', 'read_bag']
 
 ROOT = Path(__file__).resolve().parents[2]
-#: Pull away, cruise at 8 and 15 m/s, flat out, then a hard stop from near top speed.
-DEFAULT_PROFILE = '0:0, 1:8, 10:15, 19:30, 34:0'
+#: Pull away, cruise at 4 and 8 m/s, flat out (to the rev limiter's 10.1 m/s for the default
+#: vehicle), then a hard stop from near top speed.
+DEFAULT_PROFILE = '0:0, 1:4, 10:8, 19:30, 34:0'
 DEFAULT_DURATION = 52.0
 #: Recorded topics and their types (markers, RViz only, are left out; /clock is the time base).
 #: The recorder gives each topic its interface's type (``record.PACKAGE_TYPES``); the types
@@ -77,6 +78,7 @@ TOPICS: dict[str, str] = {
     '/cmd_torque': 'std_msgs/msg/Float64',
     '/cmd_brake': 'std_msgs/msg/Float64',
     '/joint_states': 'sensor_msgs/msg/JointState',
+    '/powertrain_states': 'sensor_msgs/msg/JointState',
     '/odom': 'nav_msgs/msg/Odometry',
     '/wheel_pose': 'geometry_msgs/msg/PoseStamped',
     '/contact_wrench': 'geometry_msgs/msg/WrenchStamped',

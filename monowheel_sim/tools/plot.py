@@ -21,9 +21,12 @@ Example::
 One PNG with five panels over time: speed (and the ``cmd_vel`` set-point if recorded), frame
 angle, engine and brake couples, contact forces with the slip margin |Fx|/(mu Fy), and energy
 (the vehicle's mechanical energy and the work the engine delivered). From a bag the state comes
-from ``joint_states``, the forces from ``contact_wrench`` and the couples from ``cmd_torque`` /
-``cmd_brake`` held and passed through the vehicle's actuator limits, as the sim applies them;
-the vehicle (``--params``, default: the built-in one) gives mu, R and the energy. Time is sim
+from ``joint_states``, the forces from ``contact_wrench``, the engine's couple and speed from
+``powertrain_states`` (what the sim applied: after its envelope, the command timeout and in
+any variant) and the brake's limit from ``cmd_brake`` held and clamped to its range; the
+vehicle (``--params``, default: the built-in one) gives mu, R and the energy. A bag without
+``powertrain_states`` (recorded before the sim published it) gets the engine couple from the
+frame joint's effort, as the plot did before; the couples panel names the source. Time is sim
 time from the messages: the header stamps of stamped topics, and for the unstamped commands
 the sim time at which they were published (see :func:`read_bag`), not the bag's receive times.
 """
@@ -61,7 +64,10 @@ class RunData:
     ``brake_torque`` [N m] the couples applied over the step ending at each sample;
     ``fx``/``fy`` [N] and ``slip_margin`` [1] on their own times ``force_t``; ``energy`` [J]
     the mechanical energy, ``work`` [J] the engine's work since the start; ``setpoint`` [m/s]
-    NaN where none was recorded; ``diagnostics`` the last key/values of each status name.
+    NaN where none was recorded; ``diagnostics`` the last key/values of each status name;
+    ``engine_source`` where the engine couple comes from (``powertrain_states``; in a bag of
+    an older sim_node the frame joint's effort or the commands through the limits; the CSV's
+    ``engine_torque`` column).
     """
 
     t: Array
@@ -79,6 +85,7 @@ class RunData:
     work: Array
     counts: dict[str, int] = field(default_factory=dict)
     diagnostics: dict[str, dict[str, str]] = field(default_factory=dict)
+    engine_source: str = "simulate's CSV"
 
     @property
     def slip_t(self) -> Array:
@@ -96,11 +103,17 @@ def _held(times: list[float], values: list[float], at: Array) -> Array:
     return out
 
 
-def _energy_and_work(model: MonowheelModel, t: Array, state: Array, ce: Array, cb: Array
-                     ) -> tuple[Array, Array]:
+def _energy_and_work(model: MonowheelModel, t: Array, state: Array, ce: Array, cb: Array,
+                     power: Array | None = None) -> tuple[Array, Array]:
+    """Return the mechanical energy [J] and the engine's work [J] at each sample.
+
+    The work by the trapezoid rule over ``power`` [W], else over the engine power the model
+    gives for the couples ``ce``, ``cb``.
+    """
     energy = np.array([model.energy(tuple(row)) for row in state])
-    power = np.array([model.evaluate(tuple(row), float(a), float(b)).engine_power
-                      for row, a, b in zip(state, ce, cb, strict=True)])
+    if power is None:
+        power = np.array([model.evaluate(tuple(row), float(a), float(b)).engine_power
+                          for row, a, b in zip(state, ce, cb, strict=True)])
     work = np.concatenate([[0.0], np.cumsum(0.5 * np.diff(t) * (power[1:] + power[:-1]))])
     return energy, work
 
@@ -109,18 +122,24 @@ def _engine_from_efforts(model: MonowheelModel, state: Array, frame_effort: Arra
                          ce_cmd: Array, cb_cmd: Array) -> Array:
     """Return the engine couple Ce [N m] the sim applied, from its frame joint efforts.
 
-    sim_node's frame effort is ``-(ne Ce - B - c (w2 - w1))`` (``full`` model; B the brake's
-    couple on the frame, c the bearing damping), computed from the couples it applied over
-    the step ending at each sample: so ``ne Ce = c (w2 - w1) - effort + B``, exact whatever
-    the commands' delivery (late, lost, or timed out in the sim). B is 0 where no brake is
-    commanded; elsewhere the commanded brake's couple at that state is used.
+    For bags without ``powertrain_states``. sim_node's frame effort is ``-(T - B - c (w2 -
+    w1))`` (``full`` model; T the drivetrain's couple on the wheel, B the brake's couple on the
+    frame, c the bearing damping), computed from the couples it applied over the step ending
+    at each sample: so ``T = c (w2 - w1) - effort + B``, whatever the commands' delivery
+    (late, lost, or timed out in the sim), and Ce = T / (eta ne) in drive, T eta / ne in
+    overrun. B is 0 where no brake is commanded; elsewhere the commanded brake's couple at
+    that state is used.
     """
     p = model.params
     rel = state[:, 3] - state[:, 2]
     wheel_couple = p.bearing_damping * rel - frame_effort
     brake = np.array([model.evaluate(tuple(row), float(a), float(b)).brake_couple if b > 0.0
                       else 0.0 for row, a, b in zip(state, ce_cmd, cb_cmd, strict=True)])
-    return np.asarray((wheel_couple + brake) / p.engine_ratio, dtype=float)
+    drive = wheel_couple + brake
+    side = np.where(rel < 0.0, -1.0, 1.0)
+    eta, ne = p.drivetrain_efficiency, p.engine_ratio
+    return np.asarray(np.where(drive * side > 0.0, drive / (eta * ne), drive * eta / ne),
+                      dtype=float)
 
 
 def _header_ns(msg: Any) -> int | None:
@@ -171,8 +190,8 @@ def read_bag(path: Path, params: MonowheelParams, t0_ns: int | None = None,
     raw: dict[str, list[tuple[BagMessage, Any]]] = {}
     counts: dict[str, int] = {}
     diagnostics: dict[str, dict[str, str]] = {}
-    wanted = {'joint_states', 'cmd_vel', 'cmd_torque', 'cmd_brake', 'contact_wrench',
-              'diagnostics'}
+    wanted = {'joint_states', 'powertrain_states', 'cmd_vel', 'cmd_torque', 'cmd_brake',
+              'contact_wrench', 'diagnostics'}
     for m in messages:
         counts[m.topic] = counts.get(m.topic, 0) + 1
         name = m.topic.rsplit('/', 1)[-1]
@@ -220,15 +239,34 @@ def read_bag(path: Path, params: MonowheelParams, t0_ns: int | None = None,
         setpoint = np.full_like(t, math.nan)
     ce = held('cmd_torque', lambda m: m.data)
     cb = held('cmd_brake', lambda m: m.data)
-    # The couples the sim applied: the commands through the actuator limits at each state.
-    ne = params.engine_ratio
-    applied = [limit_couples(params, float(a), float(b), ne * (row[3] - row[2]))
-               for a, b, row in zip(ce, cb, state, strict=True)]
-    ce = np.array([a for a, _ in applied], dtype=float)
-    cb = np.array([b for _, b in applied], dtype=float)
+    # The brake's limit: the held command clamped to [0, max_brake_torque], as the sim does.
+    cb = np.clip(cb, 0.0, params.max_brake_torque)
     model = MonowheelModel(params)
-    if any(frame_effort):
-        ce = _engine_from_efforts(model, state, np.array(frame_effort), ce, cb)
+    power: Array | None = None
+    if series.get('powertrain_states'):
+        # What the sim applied, stamped like joint_states: the engine's couple and speed.
+        def engine(m: Any, field_name: str) -> float:
+            names = list(m.name)
+            values = getattr(m, field_name)
+            if 'engine' not in names or len(values) != len(names):
+                return math.nan
+            return float(values[names.index('engine')])
+
+        ce = held('powertrain_states', lambda m: engine(m, 'effort'))
+        power = ce * held('powertrain_states', lambda m: engine(m, 'velocity'))
+        source = 'powertrain_states'
+    else:
+        # A bag of an older sim_node. The commands through the actuator limits at each state,
+        # then, if the frame joint has efforts, the couple they say the sim applied.
+        ne = params.engine_ratio
+        applied = [limit_couples(params, float(a), float(b), ne * (row[3] - row[2]))
+                   for a, b, row in zip(ce, cb, state, strict=True)]
+        ce = np.array([a for a, _ in applied], dtype=float)
+        source = 'cmd_torque through the limits'
+        if any(frame_effort):
+            ce = _engine_from_efforts(model, state, np.array(frame_effort), ce, cb)
+            source = "the frame joint's effort"
+        power = ce * np.array([model.engine_speed(tuple(row)) for row in state])
     wrench = series.get('contact_wrench', [])
     force_t = np.array([s for s, _ in wrench], dtype=float)
     fx = np.array([m.wrench.force.x for _, m in wrench], dtype=float)
@@ -236,10 +274,10 @@ def read_bag(path: Path, params: MonowheelParams, t0_ns: int | None = None,
     mu = params.friction_coefficient
     with np.errstate(divide='ignore', invalid='ignore'):
         slip = np.where(fy > 0.0, np.abs(fx) / (mu * fy), math.inf)
-    energy, work = _energy_and_work(model, t, state, ce, cb)
+    energy, work = _energy_and_work(model, t, state, ce, cb, power)
     r = params.wheel_radius
     return RunData(t, state, r * state[:, 3], r * state[:, 1], setpoint, ce, cb, force_t, fx,
-                   fy, slip, energy, work, counts, diagnostics)
+                   fy, slip, energy, work, counts, diagnostics, source)
 
 
 def read_csv(path: Path) -> RunData:
@@ -301,10 +339,10 @@ def plot_run(data: RunData, path: Path, title: str, *,
     ax.legend(loc='upper left')
 
     ax = axes[2]
-    ax.plot(data.t, data.engine_torque, color='C2', label='engine Ce')
+    ax.plot(data.t, data.engine_torque, color='C2', label=f'engine Ce ({data.engine_source})')
     ax.set_ylabel('engine couple [N m]')
     ax2 = ax.twinx()
-    ax2.plot(data.t, data.brake_torque, color='C4', label='brake Cb')
+    ax2.plot(data.t, data.brake_torque, color='C4', label='brake limit Cb')
     ax2.set_ylabel('brake couple [N m]')
     lines = ax.get_lines() + ax2.get_lines()
     ax.legend(lines, [str(ln.get_label()) for ln in lines], loc='upper left')

@@ -77,6 +77,7 @@ PACKAGE_TYPES: dict[str, tuple[str, ...]] = {
     'cmd_torque': ('std_msgs/msg/Float64',),
     'cmd_brake': ('std_msgs/msg/Float64',),
     'joint_states': ('sensor_msgs/msg/JointState',),
+    'powertrain_states': ('sensor_msgs/msg/JointState',),
     'odom': ('nav_msgs/msg/Odometry',),
     'wheel_pose': ('geometry_msgs/msg/PoseStamped',),
     'contact_wrench': ('geometry_msgs/msg/WrenchStamped',),
