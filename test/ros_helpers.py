@@ -216,16 +216,34 @@ class Probe:
 
     # ------------------------------------------------------------------ services, params
 
-    def call(self, srv_type: type, name: str, request: Any, timeout: float = TIMEOUT) -> Any:
-        """Call a service and return its response."""
+    def call(self, srv_type: type, name: str, request: Any, timeout: float = TIMEOUT,
+             retry: bool = False) -> Any:
+        """Call a service and return its response.
+
+        ``retry`` (for idempotent services only): send the request again every
+        :data:`RETRY_S` without a response. wait_for_service is true once the server's request
+        reader is discovered, which can be before the server has discovered the client's
+        response reader: the first response is then lost (seen under load, with a parameter
+        request answered in 2 s alone timing out after 60 s in the full suite).
+        """
         client = self._clients.get(name)
         if client is None:
             client = self._clients[name] = self.node.create_client(srv_type, name)
         if not client.wait_for_service(timeout_sec=timeout):
             msg = f'service {name} not available'
             raise TimeoutError(msg)
+        end = time.monotonic() + timeout
         future = client.call_async(request)
-        wait_until(future.done, timeout, f'no response from {name}')
+        while retry:
+            try:
+                wait_until(future.done, min(RETRY_S, max(end - time.monotonic(), 0.0)),
+                           f'no response from {name}')
+                break
+            except TimeoutError:
+                if time.monotonic() >= end:
+                    raise
+                future = client.call_async(request)
+        wait_until(future.done, max(end - time.monotonic(), 0.0), f'no response from {name}')
         return future.result()
 
     def set_parameters(self, node: str, params: Iterable[Parameter]) -> list[Any]:
@@ -238,7 +256,11 @@ class Probe:
         """Get parameter values (rcl_interfaces/ParameterValue) of ``node``."""
         from rcl_interfaces.srv import GetParameters
         req = GetParameters.Request(names=names)
-        return list(self.call(GetParameters, f'{node}/get_parameters', req).values)
+        return list(self.call(GetParameters, f'{node}/get_parameters', req, retry=True).values)
+
+
+#: Seconds without a response after which an idempotent request is sent again.
+RETRY_S = 3.0
 
 
 def wait_until(condition: Callable[[], bool], timeout: float = TIMEOUT,
