@@ -26,10 +26,10 @@ from nav_msgs.msg import Odometry
 import pytest
 from ros_helpers import NodeProcess, Probe, domain_id_for, stamp_ns, wait_until
 
+from monowheel_sim.config import VehicleOptions
 from monowheel_sim.model import MonowheelModel, MonowheelParams
 from monowheel_sim.nodes import messages
 from monowheel_sim.nodes.messages import Frames, Sample, StateMessages
-from monowheel_sim.sim_options import check_options
 
 DOMAIN = domain_id_for(__name__)
 MODEL = MonowheelModel(MonowheelParams())
@@ -42,8 +42,8 @@ def sample(theta2: float = 2.0, stamp: int = 1_234_000_000) -> Sample:
 
 
 def test_publish_tf_defaults_to_true_and_is_an_option():
-    assert check_options({}).publish_tf is True
-    assert check_options({'publish_tf': False}).publish_tf is False
+    assert VehicleOptions.from_mapping({}).publish_tf is True
+    assert VehicleOptions.from_mapping({'publish_tf': False}).publish_tf is False
 
 
 def test_transform_is_the_odometry_pose_with_its_stamp():
