@@ -23,7 +23,7 @@
 from __future__ import annotations
 
 from collections.abc import Iterator
-import dataclasses
+import copy
 import signal
 
 from nav_msgs.msg import Odometry
@@ -38,7 +38,7 @@ from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
 
 from monowheel_sim.config import render_parameter_file
-from monowheel_sim.nodes.sim_node import SimNode, keep_wheel_centre
+from monowheel_sim.nodes.sim_node import SimNode, SimOptions, keep_wheel_centre
 
 DOMAIN = domain_id_for(__name__)
 
@@ -142,7 +142,10 @@ def test_a_reset_that_cannot_start_reports_failure() -> None:
             sim._sim.command('torque', 1.0)
         # Values that validation refuses: the node's own check is bypassed on purpose, to reach
         # the path that a reset takes if its first step fails (e.g. a non-finite result).
-        sim._opts = dataclasses.replace(good, initial_theta2_dot=1e300)
+        # (A copy of the vehicle's options with the field set past __post_init__'s check.)
+        bad = copy.copy(good.vehicle)
+        object.__setattr__(bad, 'initial_theta2_dot', 1e300)
+        sim._opts = SimOptions(good.world, bad)
         response = sim._on_reset(Trigger.Request(), Trigger.Response())
         assert not response.success
         assert 'reset refused' in response.message
