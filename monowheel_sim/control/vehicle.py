@@ -90,7 +90,9 @@ class VehicleConstants:
     ``c`` is the model's own :class:`~monowheel_sim.model.dynamics.Coefficients` of the
     vehicle (``MonowheelModel(params).c``, full variant): the mass matrix (``docs/model.md``)
     has ``m11``, ``m22`` [kg m^2] constant and ``m12 = m12c - m12s * sin(alpha + theta1)``.
-    ``ne`` is the engine-to-wheel ratio, ``pendulum_moment`` P = M1 g rho1 [N m].
+    ``ne`` is the engine-to-wheel ratio, ``pendulum_moment`` P = M1 g rho1 [N m]. Every
+    coefficient below is read from ``c``, none is derived again here; ``params`` serves the
+    model's own functions (:func:`~monowheel_sim.model.cruise`, the envelope).
     """
 
     params: MonowheelParams
@@ -133,31 +135,32 @@ class VehicleConstants:
     @property
     def ne(self) -> float:
         """Engine turns per wheel turn relative to the frame, ne = ie3 * Ri / r [1]."""
-        return self.params.engine_ratio
+        return self.c.ne
 
     @property
     def pendulum_moment(self) -> float:
-        """P = M1 * g * rho1 [N m]."""
-        return self.params.pendulum_moment
+        """P = M1 * g * rho1 [N m] (the coefficients' ``gravity_moment``)."""
+        return self.c.gravity_moment
 
     def m12(self, theta1: float) -> float:
         """Off-diagonal mass-matrix term at frame angle theta1 [kg m^2]."""
-        return self.m12c - self.m12s * math.sin(self.params.body_cog_angle + theta1)
+        return self.c.m12c - self.c.m12s * math.sin(self.c.alpha + theta1)
 
     def psi(self, theta1: float) -> float:
         """Frame angle from hanging [rad], wrapped to (-pi, pi] (:func:`frame_angle`)."""
-        return frame_angle(self.params.body_cog_angle, theta1)
+        return frame_angle(self.c.alpha, theta1)
 
     def external_couple(self, speed: float) -> float:
         """Resisting couple on the wheel at ``speed`` [m/s] (static normal force) [N m].
 
         Rolling resistance ``s * (M1 + M2) * g`` opposing the motion (0 at rest, where it is
-        static) plus air drag ``R * kS * v |v|``.
+        static) plus air drag ``R * kS * v |v|`` (the coefficients' ``s``, ``weight``, ``R``
+        and ``drag``).
         """
-        p = self.params
-        rolling = p.rolling_resistance_length * p.total_mass * p.gravity
+        c = self.c
+        rolling = c.s * c.weight
         rolling = math.copysign(rolling, speed) if speed != 0.0 else 0.0
-        return rolling + p.wheel_radius * p.air_drag_coefficient * speed * abs(speed)
+        return rolling + c.R * c.drag * speed * abs(speed)
 
     def frame_external(self, speed: float) -> float:
         """C_ext + H [N m]: what the frame balances against gravity in a steady state."""
@@ -167,26 +170,25 @@ class VehicleConstants:
         """H = (h - R) * kS * v |v| [N m]: the air drag's moment about the axle on the frame.
 
         ``h`` is the drag height (``effective_drag_height``); 0 when drag acts at the wheel
-        centre. A positive H tilts the frame forward, like a drive couple.
+        centre. A positive H tilts the frame forward, like a drive couple. ``h - R`` is the
+        coefficients' ``drag_arm``.
         """
-        p = self.params
-        arm = p.effective_drag_height - p.wheel_radius
-        return arm * p.air_drag_coefficient * speed * abs(speed)
+        return self.c.drag_arm * self.c.drag * speed * abs(speed)
 
     def pendulum(self, state: Sequence[float]) -> FramePendulum:
         """Return the frame's reduced pendulum at a state (theta1, theta2, theta1', theta2')."""
         th1, _, w1, w2 = state
-        p = self.params
-        phi = p.body_cog_angle + th1
-        m12 = self.m12c - self.m12s * math.sin(phi)
-        det = self.m11 * self.m22 - m12 * m12
-        k = (self.m22 + m12) / self.m22
-        damping = p.bearing_damping * (w2 - w1)
-        c_ext = self.external_couple(p.wheel_radius * w2)
-        velocity_product = self.m12s * math.cos(phi) * w1 * w1
-        drag_moment = self.drag_moment(p.wheel_radius * w2)
-        external = k * damping + (m12 / self.m22) * (c_ext - velocity_product) - drag_moment
-        coast = k * p.bearing_damping * w2 + (m12 / self.m22) * c_ext - drag_moment
+        c = self.c
+        phi = c.alpha + th1
+        m12 = c.m12c - c.m12s * math.sin(phi)
+        det = c.m11 * c.m22 - m12 * m12
+        k = (c.m22 + m12) / c.m22
+        damping = c.damping * (w2 - w1)
+        c_ext = self.external_couple(c.R * w2)
+        velocity_product = c.m12s * math.cos(phi) * w1 * w1
+        drag_moment = self.drag_moment(c.R * w2)
+        external = k * damping + (m12 / c.m22) * (c_ext - velocity_product) - drag_moment
+        coast = k * c.damping * w2 + (m12 / c.m22) * c_ext - drag_moment
         return FramePendulum(self.psi(th1), w1, det / self.m22, k, external,
                              self.pendulum_moment, coast)
 
@@ -202,9 +204,9 @@ class VehicleConstants:
         p = self.params
         v = abs(speed)
         try:
-            tau = p.drivetrain_efficiency * self.ne * cruise(p, v).engine_torque
+            tau = self.c.eta * self.ne * cruise(p, v).engine_torque
         except ValueError:
-            tau = self.pendulum_moment + p.bearing_damping * v / p.wheel_radius
+            tau = self.pendulum_moment + self.c.damping * v / self.c.R
         return math.copysign(tau, speed)
 
     def acceleration_couple(self, acceleration: float) -> float:
@@ -212,12 +214,12 @@ class VehicleConstants:
 
         With theta1'' = 0 the wheel equation gives ``tau = m22 * theta2'' + C_ext + D``.
         """
-        return self.m22 * acceleration / self.params.wheel_radius
+        return self.m22 * acceleration / self.c.R
 
     @property
     def tilt_inertia(self) -> float:
         """m12 (at hanging) + m22 [kg m^2]: what the frame's tilt accelerates, see below."""
-        return self.m12(0.5 * math.pi - self.params.body_cog_angle) + self.m22
+        return self.m12(0.5 * math.pi - self.c.alpha) + self.m22
 
     def quasi_static_tilt(self, speed: float, acceleration: float = 0.0,
                           external: float | None = None) -> float:
@@ -230,7 +232,7 @@ class VehicleConstants:
         returns -+pi/2 (no steady state exists).
         """
         c_ext = self.frame_external(speed) if external is None else external
-        couple = c_ext + self.tilt_inertia * acceleration / self.params.wheel_radius
+        couple = c_ext + self.tilt_inertia * acceleration / self.c.R
         ratio = max(-1.0, min(1.0, couple / self.pendulum_moment))
         return -math.asin(ratio)
 
@@ -241,4 +243,4 @@ class VehicleConstants:
         ``psi`` in [-pi/2, pi/2] [rad].
         """
         couple = -self.pendulum_moment * math.sin(psi) - external
-        return couple * self.params.wheel_radius / self.tilt_inertia
+        return couple * self.c.R / self.tilt_inertia

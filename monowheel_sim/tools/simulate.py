@@ -40,6 +40,7 @@ from ..config import load_vehicle
 from ..model import VARIANTS, InputError, MonowheelModel, MonowheelParams, ParameterError
 from ..model.dynamics import State
 from ..model.integrator import MAX_STEP, MIN_STEP, Sample, trajectory
+from ..model.measures import slip_margin
 from .schedule import parse_schedule, value_at
 
 __all__ = ['COLUMNS', 'Segment', 'main', 'parse_segments', 'write_csv']
@@ -91,7 +92,7 @@ def write_csv(out: TextIO, model: MonowheelModel, samples: Iterable[Sample],
         if previous_power is not None:
             work += 0.5 * (s.t - previous_t) * (previous_power + e.engine_power)
         previous_power, previous_t = e.engine_power, s.t
-        slip = abs(e.fx) / (p.friction_coefficient * e.fy) if e.fy > 0.0 else math.inf
+        slip = slip_margin(p.friction_coefficient, e.fx, e.fy)
         speed = p.wheel_radius * x[3]
         peak_frame = max(peak_frame, abs(x[0]))
         peak_slip = max(peak_slip, slip)
