@@ -176,7 +176,7 @@ def _start_recorder(bag: Path, log: Path, flush_period: float) -> subprocess.Pop
     return subprocess.Popen(
         [sys.executable, '-m', 'monowheel_sim.tools.record', '--out', str(bag),
          '--flush-period', repr(flush_period), '/clock', 'cmd_vel', 'cmd_torque', 'cmd_brake',
-         'joint_states', 'odom', 'wheel_pose', 'contact_wrench', 'markers', 'diagnostics',
+         'joint_states', 'odom', 'wheel_pose', 'contact_wrench', 'markers', '/diagnostics',
          '/tf', '/tf_static', '/bench/seq_a', '/bench/seq_b'],
         cwd=ROOT, stdout=log.open('wb'), stderr=subprocess.STDOUT)
 

@@ -164,7 +164,7 @@ def main(argv: list[str] | None = None) -> int:
                     diags.append({kv.key: kv.value for kv in status.values})
 
     joints_sub = probe.create_subscription(JointState, 'joint_states', on_joints, 1000)
-    probe.create_subscription(DiagnosticArray, 'diagnostics', on_diag, 100)
+    probe.create_subscription(DiagnosticArray, '/diagnostics', on_diag, 100)
     cmd = probe.create_publisher(Float64, 'cmd_torque', 10)
     spinner = _Spinner(executor)
     spinner.start()

@@ -17,11 +17,12 @@
 
 Run in a network namespace of its own, with ``ROS_STATIC_PEERS`` naming the test's namespace.
 For every namespace ``NS`` given it publishes ``NS/cmd_torque`` (every 50 ms), calls
-``NS/sim_node/reset`` and reads ``NS/diagnostics``, and records whether it discovered
-``NS/sim_node``, whether the command publisher matched a subscription, whether the reset
-answered and whether the node's diagnostics showed the command applied. It prints its findings
-as a JSON line whenever they change: ``{NS: {"node": bool, "matched": int, "reset": bool,
-"applied": bool}, ..., "anchor_after_s": float or null, "window_done": bool}``.
+``NS/sim_node/reset`` and reads ``/diagnostics`` (the statuses of ``NS/sim_node``), and records
+whether it discovered ``NS/sim_node``, whether the command publisher matched a subscription,
+whether the reset answered and whether the node's diagnostics showed the command applied. It
+prints its findings as a JSON line whenever they change: ``{NS: {"node": bool, "matched":
+int, "reset": bool, "applied": bool}, ..., "anchor_after_s": float or null, "window_done":
+bool}``.
 ``anchor_after_s`` is when the anchor namespace's node had done all four; ``window_done`` turns
 true once twice that time plus 4 s
 have passed (every other namespace then had twice the time the anchor needed and more than
@@ -61,18 +62,18 @@ def main() -> int:
     found: dict[str, object] = {ns: {'node': False, 'matched': 0, 'reset': False,
                                      'applied': False} for ns in args.namespaces}
 
-    def on_diagnostics(msg: DiagnosticArray, ns: str) -> None:
+    def on_diagnostics(msg: DiagnosticArray) -> None:
+        # /diagnostics is absolute: the status of NS's sim_node is named NS/sim_node: commands.
         for status in msg.status:
-            if status.name.endswith(': commands'):
+            ns = status.name.removesuffix('/sim_node: commands')
+            if ns != status.name and ns in found:
                 values = {kv.key: kv.value for kv in status.values}
                 if float(values.get('cmd_torque', 'nan')) == args.torque:
                     entry = found[ns]
                     assert isinstance(entry, dict)
                     entry['applied'] = True
 
-    for ns in args.namespaces:
-        node.create_subscription(DiagnosticArray, f'{ns}/diagnostics',
-                                 lambda msg, ns=ns: on_diagnostics(msg, ns), 10)
+    node.create_subscription(DiagnosticArray, '/diagnostics', on_diagnostics, 10)
     found.update(anchor_after_s=None, window_done=False)
     futures: dict[str, Future] = {}
     start = time.monotonic()

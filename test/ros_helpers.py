@@ -33,6 +33,7 @@ import time
 from typing import Any
 import zlib
 
+from diagnostic_msgs.msg import DiagnosticArray
 import rclpy
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
@@ -44,6 +45,8 @@ from rclpy.signals import SignalHandlerOptions
 from monowheel_sim.ros_environment import PROFILE_NAME, loopback_environment
 
 ROOT = Path(__file__).resolve().parents[1]
+#: Every node of the package publishes its diagnostics here, whatever its namespace.
+DIAGNOSTICS_TOPIC = '/diagnostics'
 TIMEOUT = 60.0  # s: long enough for discovery and start-up on a loaded 2-core machine
 
 
@@ -141,6 +144,7 @@ class Probe:
         self._lock = threading.Lock()
         self._messages: dict[str, list[tuple[float, Any]]] = defaultdict(list)
         self._subs: dict[str, Any] = {}
+        self._diagnostics: set[str] = set()  # namespaces of subscribe_diagnostics
         self._pubs: dict[str, Any] = {}
         self._clients: dict[str, Any] = {}
         self._stop = threading.Event()
@@ -174,6 +178,31 @@ class Probe:
                 self._messages[topic].append((time.monotonic(), msg))
 
         self._subs[topic] = self.node.create_subscription(msg_type, topic, record, qos)
+
+    def subscribe_diagnostics(self, namespace: str) -> str:
+        """Record the ``/diagnostics`` messages of the nodes in ``namespace``; return their key.
+
+        The package's nodes publish on the absolute ``/diagnostics``, each status named
+        ``<node's fully qualified name>: <task>``. A message is recorded under the key
+        ``f'{namespace}/diagnostics'`` (what :meth:`messages`, :meth:`wait_for` and
+        :meth:`clear` take) when a status in it is of a node directly in ``namespace``.
+        """
+        key = f'{namespace.rstrip("/")}/diagnostics'
+        self._diagnostics.add(namespace.rstrip('/') or '/')
+        if DIAGNOSTICS_TOPIC in self._subs:
+            return key
+
+        def record(msg: Any) -> None:
+            spaces = {status.name.split(': ', 1)[0].rsplit('/', 1)[0] or '/'
+                      for status in msg.status}
+            now = time.monotonic()
+            with self._lock:
+                for ns in spaces & self._diagnostics:
+                    self._messages[f'{ns.rstrip("/")}/diagnostics'].append((now, msg))
+
+        self._subs[DIAGNOSTICS_TOPIC] = self.node.create_subscription(
+            DiagnosticArray, DIAGNOSTICS_TOPIC, record, QoSProfile(depth=1000))
+        return key
 
     def messages(self, topic: str) -> list[Any]:
         """Return a copy of the messages received on ``topic`` so far."""

@@ -27,7 +27,7 @@ from pathlib import Path
 import time
 from typing import Any
 
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import Twist
 import pytest
 from rclpy.parameter import Parameter
@@ -75,9 +75,9 @@ def loop(tmp_path_factory: pytest.TempPathFactory, log_dir: Path) -> Iterator[Pr
     ctl = NodeProcess(DOMAIN, namespace=NS, log_dir=log_dir, module=CONTROLLER)
     try:
         for topic, msg_type in ((f'{NS}/joint_states', JointState),
-                                (f'{NS}/diagnostics', DiagnosticArray),
                                 (f'{NS}/cmd_torque', Float64)):
             probe.subscribe(topic, msg_type)
+        probe.subscribe_diagnostics(NS)
         probe.publish(f'{NS}/cmd_vel', Twist())
         probe.wait_for_subscriber(f'{NS}/cmd_vel')
         probe.wait_for(f'{NS}/cmd_torque')
@@ -143,6 +143,8 @@ def controller_diagnostics(probe: Probe) -> dict[str, str]:
         s.name.endswith(': control') for s in m.status))
     latest = [m for m in probe.messages(f'{NS}/diagnostics')
               if any(s.name.endswith(': control') for s in m.status)]
+    status = diagnostics_status(latest[-1] if latest else msg, ': control')
+    assert status.name == f'{NS}/controller_node: control'  # absolute /diagnostics: named by FQN
     return diagnostics_values(latest[-1] if latest else msg, ': control')
 
 
@@ -310,7 +312,7 @@ def test_controller_says_when_the_vehicle_differs_or_cannot_be_confirmed(log_dir
     lost = NodeProcess(DOMAIN, lost_file, namespace='/lost', log_dir=log_dir, module=CONTROLLER)
     try:
         for ns in ('/other', '/lost'):
-            loop.subscribe(f'{ns}/diagnostics', DiagnosticArray)
+            loop.subscribe_diagnostics(ns)
 
         def status(ns: str, text: str) -> Any:
             return loop.wait_for(f'{ns}/diagnostics', lambda m: any(

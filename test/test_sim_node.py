@@ -95,7 +95,7 @@ def start(probe: Probe, params_file: Path, log_dir: Path, ns: str,
     node = NodeProcess(DOMAIN, params_file, namespace=ns, params=params, log_dir=log_dir)
     for topic, msg_type in STATE_TOPICS.items():
         probe.subscribe(f'{ns}/{topic}', msg_type)
-    probe.subscribe(f'{ns}/diagnostics', DiagnosticArray)
+    probe.subscribe_diagnostics(ns)
     probe.subscribe(f'{ns}/markers', MarkerArray)
     try:
         probe.wait_for(f'{ns}/joint_states')
@@ -156,7 +156,7 @@ def test_topic_names_and_types(probe: Probe, rt: NodeProcess) -> None:
         '/rt/odom': 'nav_msgs/msg/Odometry',
         '/rt/wheel_pose': 'geometry_msgs/msg/PoseStamped',
         '/rt/contact_wrench': 'geometry_msgs/msg/WrenchStamped',
-        '/rt/diagnostics': 'diagnostic_msgs/msg/DiagnosticArray',
+        '/diagnostics': 'diagnostic_msgs/msg/DiagnosticArray',  # absolute, for any namespace
         '/rt/markers': 'visualization_msgs/msg/MarkerArray',
         '/rt/cmd_torque': 'std_msgs/msg/Float64',
         '/rt/cmd_brake': 'std_msgs/msg/Float64',
@@ -198,7 +198,11 @@ def test_stamps_are_sim_time_at_the_publish_rates(probe: Probe, rt: NodeProcess)
     assert clock, 'no /clock'
     assert all(b > a for a, b in itertools.pairwise(clock)), 'clock monotonic'
     assert all(c % 10_000_000 == 0 for c in clock), 'clock at 100 Hz sim time'
-    values = diagnostics_values(latest_diag(probe, '/rt'), 'timing')
+    diag = latest_diag(probe, '/rt')
+    # On the absolute /diagnostics, each status named after the node's fully qualified name.
+    assert [s.name for s in diag.status] == ['/rt/sim_node: timing', '/rt/sim_node: commands',
+                                             '/rt/sim_node: vehicle']
+    values = diagnostics_values(diag, 'timing')
     assert float(values['physics_rate_hz_achieved']) > 0.0
     assert values['state'] == 'running'
 

@@ -29,7 +29,6 @@ from dataclasses import dataclass
 import math
 import time
 
-from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Twist
 import pytest
 from rclpy.parameter import Parameter
@@ -108,7 +107,7 @@ def loop(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Loop]:
     ctl = NodeProcess(DOMAIN, namespace=NS, log_dir=log_dir, module=CONTROLLER)
     try:
         states = RawRecorder(probe, f'{NS}/joint_states', JointState)
-        probe.subscribe(f'{NS}/diagnostics', DiagnosticArray)
+        probe.subscribe_diagnostics(NS)
         probe.publish(f'{NS}/cmd_vel', Twist())
         probe.wait_for_subscriber(f'{NS}/cmd_vel')
         probe.wait_for(f'{NS}/diagnostics', lambda m: any(

@@ -31,7 +31,7 @@ from monowheel_sim.model import PARAMETER_SPECS, MonowheelParams
 
 ROOT = Path(__file__).resolve().parents[1]
 URDF = ROOT / 'urdf' / 'monowheel.urdf'
-JOINT_NAMES = ('frame_joint', 'wheel_joint')  # as in joint_states (monowheel_sim.nodes.messages)
+JOINT_NAMES = ('frame_joint', 'wheel_joint')  # as in joint_states (monowheel_sim.nodes.interfaces)
 
 
 @pytest.fixture(scope='module')

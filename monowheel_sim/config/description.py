@@ -45,11 +45,17 @@ from xml.sax.saxutils import quoteattr
 
 from ..model import MonowheelParams
 
-__all__ = ['FRAME_LINK', 'JOINT_AXIS', 'ROOT_LINK', 'TYRE_WIDTH', 'WHEEL_LINK', 'render_urdf']
+__all__ = ['FRAME_JOINT', 'FRAME_LINK', 'JOINT_AXIS', 'JOINT_NAMES', 'ROOT_LINK', 'TYRE_WIDTH',
+           'WHEEL_JOINT', 'WHEEL_LINK', 'render_urdf']
 
 ROOT_LINK = 'base_link'
 WHEEL_LINK = 'wheel'
 FRAME_LINK = 'frame'
+#: The frame's joint (theta1) and the wheel's (theta2), in the URDF and in ``joint_states``.
+FRAME_JOINT = 'frame_joint'
+WHEEL_JOINT = 'wheel_joint'
+#: The joints in state order (the names of ``joint_states``).
+JOINT_NAMES = (FRAME_JOINT, WHEEL_JOINT)
 #: Axis of both joints in ``base_link``: positive rotation about +y rolls forward.
 JOINT_AXIS = (0.0, 1.0, 0.0)
 #: Width of the tyre's visual cylinder [m] (visual only: the planar model has no width).
@@ -131,7 +137,7 @@ def render_urdf(params: MonowheelParams | None = None, *, name: str = 'monowheel
         *_visual('spoke_z', (0.0, 0.0, 0.0), (0.0, 0.0, 0.0),
                  f'<box size="{_xyz(0.04, 0.3 * TYRE_WIDTH, 1.9 * R)}"/>', 'spoke'),
         '  </link>',
-        *_joint('wheel_joint', WHEEL_LINK),
+        *_joint(WHEEL_JOINT, WHEEL_LINK),
         '',
         f'  <link name="{FRAME_LINK}">',
         *_inertial(p.body_mass, g1, p.body_inertia, p.body_inertia, p.body_inertia),
@@ -140,7 +146,7 @@ def render_urdf(params: MonowheelParams | None = None, *, name: str = 'monowheel
         *_visual('body', g1, (0.0, 0.0, 0.0),
                  f'<box size="{_xyz(0.4 * R, 0.5 * TYRE_WIDTH, 0.4 * R)}"/>', 'body'),
         '  </link>',
-        *_joint('frame_joint', FRAME_LINK),
+        *_joint(FRAME_JOINT, FRAME_LINK),
         '</robot>',
     ]
     return '\n'.join(lines) + '\n'

@@ -34,8 +34,9 @@ Vehicle: with ``follow_vehicle`` the node reads the vehicle parameters of the no
 blocking any callback, and follows their changes on ``/parameter_events``; its own vehicle
 parameters serve until then.
 
-``diagnostics`` (1 Hz wall) reports the loop, the loop delay, the supervisor's interventions,
-the actuator saturations and the vehicle in use, with running totals.
+``/diagnostics`` (1 Hz wall; absolute, the status named ``<node's full name>: control``)
+reports the loop, the loop delay, the supervisor's interventions, the actuator saturations and
+the vehicle in use, with running totals.
 """
 
 from __future__ import annotations
@@ -54,13 +55,7 @@ from rcl_interfaces.srv import GetParameters
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import (
-    DurabilityPolicy,
-    HistoryPolicy,
-    QoSProfile,
-    ReliabilityPolicy,
-    qos_profile_parameter_events,
-)
+from rclpy.qos import qos_profile_parameter_events
 from rclpy.task import Future
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
@@ -73,49 +68,29 @@ from ..control.controller import MODE_CONTROL, MODE_OUTPACED
 from ..control.timing import STUCK_RATE, CommandLag, LoopDelayMeter
 from ..model import PARAMETER_NAMES, MonowheelParams, ParameterError
 from . import messages
+from .interfaces import (
+    DIAGNOSTICS_TOPIC,
+    HARDWARE_ID,
+    QOS_COMMAND,
+    QOS_NEWEST,
+    QOS_STATE,
+    frame_effort,
+    joint_state,
+    status_name,
+)
 from .parameters import NodeParameters
 from .runner import spin_node
 
-__all__ = ['FRAME_JOINT', 'QOS', 'QOS_NEWEST', 'WHEEL_JOINT', 'ControllerNode', 'cdr_stamp',
-           'frame_effort', 'joint_state', 'main', 'resolve_node_name']
+__all__ = ['ControllerNode', 'cdr_stamp', 'main', 'resolve_node_name']
 
-#: Commands, set-points and state: reliable, keep last 10, volatile (as sim_node's topics).
-QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
-                 reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
-#: The newest-state reader: best effort, keep last 1 (only the newest stamp matters).
-QOS_NEWEST = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
-                        reliability=ReliabilityPolicy.BEST_EFFORT,
-                        durability=DurabilityPolicy.VOLATILE)
-FRAME_JOINT = 'frame_joint'
-WHEEL_JOINT = 'wheel_joint'
 DIAGNOSTICS_PERIOD_S = 1.0
 #: No joint_states for this long (wall time) turns the diagnostics WARN.
 STALE_STATE_S = 2.0
 #: Wall time between two checks of the vehicle source, and the longest a query may take [s].
 VEHICLE_POLL_S = 1.0
 VEHICLE_QUERY_TIMEOUT_S = 5.0
-HARDWARE_ID = 'monowheel_sim'
 #: The controller's parameters; a shared file may also carry sim_node's, which are dropped.
 _PARAMETERS = NodeParameters('controller_node', CONTROLLER_OPTIONS, ignored=SIM_NODE_OPTION_NAMES)
-
-
-def joint_state(msg: JointState) -> tuple[float, float, float, float] | None:
-    """(theta1, theta2, theta1', theta2') from a JointState, or None if a joint is missing."""
-    try:
-        i = msg.name.index(FRAME_JOINT)
-        j = msg.name.index(WHEEL_JOINT)
-        return (float(msg.position[i]), float(msg.position[j]), float(msg.velocity[i]),
-                float(msg.velocity[j]))
-    except (ValueError, IndexError):
-        return None
-
-
-def frame_effort(msg: JointState) -> float | None:
-    """Return the frame joint's effort [N m] of a JointState, or None if it has none."""
-    try:
-        return float(msg.effort[msg.name.index(FRAME_JOINT)])
-    except (ValueError, IndexError):
-        return None
 
 
 def cdr_stamp(data: bytes) -> float | None:
@@ -189,18 +164,19 @@ class ControllerNode(Node):
         self._vehicle_client: Any = None
         self._vehicle_updates = 0
 
-        self._pub_torque = self.create_publisher(Float64, 'cmd_torque', QOS)
-        self._pub_brake = self.create_publisher(Float64, 'cmd_brake', QOS)
-        self._pub_diag = self.create_publisher(DiagnosticArray, 'diagnostics', QOS)
+        self._pub_torque = self.create_publisher(Float64, 'cmd_torque', QOS_COMMAND)
+        self._pub_brake = self.create_publisher(Float64, 'cmd_brake', QOS_COMMAND)
+        self._pub_diag = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, QOS_STATE)
         # Created first: the executor takes the newest stamp before the backlog's next sample.
         # Raw: only the stamp is read, from the serialized bytes.
         self.create_subscription(JointState, 'joint_states', self._on_newest_state, QOS_NEWEST,
                                  raw=True)
         if self._options.use_stamped_cmd_vel:
-            self.create_subscription(TwistStamped, 'cmd_vel', self._on_cmd_vel_stamped, QOS)
+            self.create_subscription(TwistStamped, 'cmd_vel', self._on_cmd_vel_stamped,
+                                     QOS_COMMAND)
         else:
-            self.create_subscription(Twist, 'cmd_vel', self._on_cmd_vel, QOS)
-        self.create_subscription(JointState, 'joint_states', self._on_state, QOS)
+            self.create_subscription(Twist, 'cmd_vel', self._on_cmd_vel, QOS_COMMAND)
+        self.create_subscription(JointState, 'joint_states', self._on_state, QOS_STATE)
         self.create_subscription(ParameterEvent, '/parameter_events', self._on_parameter_event,
                                  qos_profile_parameter_events)
         self.create_service(Trigger, '~/reset', self._on_reset)
@@ -564,8 +540,9 @@ class ControllerNode(Node):
             'rejected_total': self._rejected,
             'invalid_inputs_total': c.invalid_inputs,
         }
-        status = messages.diagnostic_status(f'{self.get_name()}: control', level,
-                                            '; '.join(problems) or 'ok', HARDWARE_ID, values)
+        name = status_name(self.get_fully_qualified_name(), 'control')
+        status = messages.diagnostic_status(name, level, '; '.join(problems) or 'ok',
+                                            HARDWARE_ID, values)
         self._pub_diag.publish(messages.diagnostic_array(self._stamp_ns, [status]))
 
 

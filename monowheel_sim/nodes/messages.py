@@ -41,6 +41,7 @@ from sensor_msgs.msg import JointState
 from visualization_msgs.msg import Marker, MarkerArray
 
 from ..model import Evaluation, MonowheelModel, State
+from .interfaces import JOINT_NAMES
 
 try:  # a ROS install has tf2_msgs; PyPI has no wheel of it, so there the node runs without /tf
     from tf2_msgs.msg import TFMessage
@@ -48,7 +49,6 @@ except ImportError:
     TFMessage = None
 
 __all__ = [
-    'JOINT_NAMES',
     'ODOM_VARIANCE',
     'POWERTRAIN_NAMES',
     'TF_AVAILABLE',
@@ -63,8 +63,6 @@ __all__ = [
     'stamp',
 ]
 
-#: Joint names of ``joint_states``, in state order: the frame (theta1), the wheel (theta2).
-JOINT_NAMES = ('frame_joint', 'wheel_joint')
 
 #: Names of ``powertrain_states`` (sensor_msgs/JointState, no positions): ``engine`` (velocity:
 #: the engine speed relative to the frame [rad/s]; effort: the engine's couple Ce on its shaft

@@ -35,8 +35,9 @@ in ``docs/ros_interfaces.md``; in short:
   ``real_time_factor`` = 0: publish periods run back to back, and callbacks that wait for the
   lock get it between two periods.
 * With the same commands taking effect at the same steps the trajectory is bit-identical to
-  :func:`monowheel_sim.model.simulate` at any real-time factor. ``diagnostics`` reports the step
-  at which the latest command of each stream took effect.
+  :func:`monowheel_sim.model.simulate` at any real-time factor. ``/diagnostics`` (absolute,
+  statuses named ``<node's full name>: <task>``) reports the step at which the latest command
+  of each stream took effect.
 """
 
 from __future__ import annotations
@@ -57,7 +58,6 @@ from rclpy.clock import Clock, ClockType
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
@@ -69,28 +69,20 @@ from ..model import PARAMETER_NAMES, MonowheelModel, MonowheelParams, ParameterE
 from ..model.integrator import advance
 from ..model.measures import slip_margin
 from . import messages
+from .interfaces import (
+    DIAGNOSTICS_TOPIC,
+    HARDWARE_ID,
+    QOS_CLOCK,
+    QOS_COMMAND,
+    QOS_STATE,
+    QOS_TF,
+    status_name,
+)
 from .parameters import SIM_PARAMETERS, is_builtin
 from .runner import spin_node
 from .stepper import CommandError, Stepper
 
-__all__ = ['MAX_CATCH_UP_S', 'QOS_CLOCK', 'QOS_COMMAND', 'QOS_STATE', 'QOS_TF', 'SimNode', 'main']
-
-#: Commands: reliable, keep the last 10, volatile (a late joiner must not get stale commands).
-QOS_COMMAND = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
-                         reliability=ReliabilityPolicy.RELIABLE,
-                         durability=DurabilityPolicy.VOLATILE)
-#: State, diagnostics and markers: reliable depth 10, volatile (no transient_local on streams,
-#: so that ``ros2 bag record`` and ``ros2 topic echo`` match with their defaults).
-QOS_STATE = QOS_COMMAND
-#: /clock: rclcpp's ClockQoS (best effort, keep last 1, volatile), what use_sim_time expects.
-QOS_CLOCK = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
-                       reliability=ReliabilityPolicy.BEST_EFFORT,
-                       durability=DurabilityPolicy.VOLATILE)
-
-#: /tf: reliable, keep the last 100, volatile (tf2_ros' broadcaster QoS).
-QOS_TF = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
-                    reliability=ReliabilityPolicy.RELIABLE,
-                    durability=DurabilityPolicy.VOLATILE)
+__all__ = ['MAX_CATCH_UP_S', 'SimNode', 'main']
 
 #: Most sim time one wake-up may integrate to catch up with the wall clock [s].
 MAX_CATCH_UP_S = 0.1
@@ -103,7 +95,6 @@ WAKE_MARGIN_NS = 1_000
 SUBSCRIBERS_POLL_NS = 50_000_000
 DIAGNOSTICS_PERIOD_S = 1.0
 REJECT_LOG_PERIOD_NS = 1_000_000_000  # at most one rejected-command warning per stream per s
-HARDWARE_ID = 'monowheel_sim'
 _OK, _WARN, _ERROR = DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR
 RCLError = _rclpy.RCLError  # the middleware's error type (public in neither distribution)
 
@@ -205,7 +196,7 @@ class SimNode(Node):
         self._pub_wheel = self.create_publisher(PoseStamped, 'wheel_pose', QOS_STATE)
         self._pub_wrench = self.create_publisher(WrenchStamped, 'contact_wrench', QOS_STATE)
         self._pub_markers = self.create_publisher(MarkerArray, 'markers', QOS_STATE)
-        self._pub_diag = self.create_publisher(DiagnosticArray, 'diagnostics', QOS_STATE)
+        self._pub_diag = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, QOS_STATE)
         self._state_streams: tuple[tuple[Any, Any], ...] = (
             (self._pub_joints, self._msgs.joint_state),
             (self._pub_powertrain, self._msgs.powertrain_state),
@@ -496,7 +487,7 @@ class SimNode(Node):
         mean = w.period_sum / w.ticks if w.ticks else 0.0
         std = math.sqrt(max(w.period_sq / w.ticks - mean * mean, 0.0)) if w.ticks else 0.0
         timing = messages.diagnostic_status(
-            f'{self.get_name()}: timing', level,
+            status_name(self.get_fully_qualified_name(), 'timing'), level,
             f'{state}; {w.overruns} overruns in the last {wall:.1f} s' if w.overruns
             else state, HARDWARE_ID, {
                 'sim_time': sim.time,
@@ -523,7 +514,7 @@ class SimNode(Node):
         if timed_out:
             cmd_msg.append(f'{", ".join(timed_out)} timed out')
         commands = messages.diagnostic_status(
-            f'{self.get_name()}: commands', _WARN if cmd_msg else _OK,
+            status_name(self.get_fully_qualified_name(), 'commands'), _WARN if cmd_msg else _OK,
             '; '.join(cmd_msg) or 'ok', HARDWARE_ID, {
                 'cmd_torque': sim.torque.value,
                 'cmd_torque_step': -1 if sim.torque.received_step is None
@@ -566,7 +557,8 @@ class SimNode(Node):
             level = max(level, _WARN)
             problems.append('frame past horizontal (overturn)')
         return messages.diagnostic_status(
-            f'{self.get_name()}: vehicle', level, '; '.join(problems) or 'ok', HARDWARE_ID, {
+            status_name(self.get_fully_qualified_name(), 'vehicle'), level,
+            '; '.join(problems) or 'ok', HARDWARE_ID, {
                 'slip_margin_max': w.slip_margin,
                 'normal_force_min_n': w.min_fy if w.min_fy < math.inf else 'n/a',
                 'frame_angle_rad': theta1,

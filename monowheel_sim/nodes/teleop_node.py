@@ -61,7 +61,7 @@ from std_msgs.msg import Float64
 from ..config import Option, parameters_for_node, read_parameter_files
 from ..config.teleop import TeleopOptions
 from ..model import ParameterError
-from .controller_node import QOS, joint_state
+from .interfaces import QOS_COMMAND, QOS_STATE, joint_state
 from .runner import StartupError, check_overrides, init_rclpy, parameter_files
 
 __all__ = ['KEYS_HELP', 'RawTerminal', 'TeleopCommand', 'TeleopNode', 'main']
@@ -200,10 +200,10 @@ class TeleopNode(Node):
         self.wheel_radius = o.wheel_radius
         self.speed: float | None = None
         self.frame_angle: float | None = None
-        self._pub_vel = self.create_publisher(Twist, 'cmd_vel', QOS)
-        self._pub_torque = self.create_publisher(Float64, 'cmd_torque', QOS)
-        self._pub_brake = self.create_publisher(Float64, 'cmd_brake', QOS)
-        self.create_subscription(JointState, 'joint_states', self._on_state, QOS)
+        self._pub_vel = self.create_publisher(Twist, 'cmd_vel', QOS_COMMAND)
+        self._pub_torque = self.create_publisher(Float64, 'cmd_torque', QOS_COMMAND)
+        self._pub_brake = self.create_publisher(Float64, 'cmd_brake', QOS_COMMAND)
+        self.create_subscription(JointState, 'joint_states', self._on_state, QOS_STATE)
 
     def _on_state(self, msg: JointState) -> None:
         state = joint_state(msg)

@@ -47,6 +47,7 @@ import numpy.typing as npt
 
 from ..config import SIM_NODE_OPTION_NAMES, load_vehicle
 from ..config.controller import CONTROLLER_OPTION_NAMES
+from ..config.description import FRAME_JOINT, WHEEL_JOINT
 from ..model import MonowheelModel, MonowheelParams, ParameterError, limit_couples
 from ..model.measures import slip_margin
 from .bagio import BagError, BagMessage, decoder, read_messages
@@ -224,7 +225,7 @@ def read_bag(path: Path, params: MonowheelParams, t0_ns: int | None = None,
     rows = []
     frame_effort = []
     for _, m in joints_t:
-        i, j = list(m.name).index('frame_joint'), list(m.name).index('wheel_joint')
+        i, j = list(m.name).index(FRAME_JOINT), list(m.name).index(WHEEL_JOINT)
         rows.append((m.position[i], m.position[j], m.velocity[i], m.velocity[j]))
         frame_effort.append(float(m.effort[i]) if len(m.effort) == len(m.name) else 0.0)
     state = np.array(rows, dtype=float)

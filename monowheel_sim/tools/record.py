@@ -82,11 +82,11 @@ PACKAGE_TYPES: dict[str, tuple[str, ...]] = {
     'wheel_pose': ('geometry_msgs/msg/PoseStamped',),
     'contact_wrench': ('geometry_msgs/msg/WrenchStamped',),
     'markers': ('visualization_msgs/msg/MarkerArray',),
-    'diagnostics': ('diagnostic_msgs/msg/DiagnosticArray',),
+    '/diagnostics': ('diagnostic_msgs/msg/DiagnosticArray',),
     '/tf': ('tf2_msgs/msg/TFMessage',),
     '/tf_static': ('tf2_msgs/msg/TFMessage',),
 }
-#: This package's topics, relative to the namespace (the default selection).
+#: This package's topics, relative ones in the namespace (the default selection).
 PACKAGE_TOPICS: tuple[str, ...] = tuple(PACKAGE_TYPES)
 GRAPH_POLL_S = 0.2
 CLOCK_HISTORY = 4096  # /clock samples kept to stamp messages by their receive time

@@ -1,0 +1,74 @@
+# Copyright 2026 monowheel_sim developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""The package's rooms, read from the import statements (every one, at any depth of the code).
+
+No node imports another node (what they share is in ``nodes/interfaces.py``), and the model
+core imports nothing of the package outside ``monowheel_sim/model/``.
+"""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+PACKAGE = Path(__file__).resolve().parents[1] / 'monowheel_sim'
+NODES = ('sim_node', 'controller_node', 'teleop_node')
+
+
+def module_name(path: Path) -> str:
+    """Return the dotted module name of a file of the package (``monowheel_sim.nodes.x``)."""
+    parts = path.relative_to(PACKAGE.parent).with_suffix('').parts
+    return '.'.join(parts[:-1] if parts[-1] == '__init__' else parts)
+
+
+def imports(path: Path) -> set[str]:
+    """Return the package modules that ``path`` imports, relative imports resolved."""
+    here = module_name(path).split('.')
+    if path.name != '__init__.py':
+        here = here[:-1]  # the package the module is in
+    found: set[str] = set()
+    for node in ast.walk(ast.parse(path.read_text(encoding='utf-8'))):
+        if isinstance(node, ast.Import):
+            found.update(a.name for a in node.names if a.name.startswith('monowheel_sim'))
+        elif isinstance(node, ast.ImportFrom):
+            base = (here[:len(here) - node.level + 1] if node.level else [])
+            target = '.'.join([*base, *(node.module.split('.') if node.module else [])])
+            if not target.startswith('monowheel_sim'):
+                continue
+            found.add(target)
+            # "from . import messages": the names may be modules themselves.
+            found.update(f'{target}.{a.name}' for a in node.names)
+    return found
+
+
+def test_the_import_reader_resolves_relative_imports(tmp_path: Path) -> None:
+    # The reader itself, on the file that motivated it: teleop imported controller_node.
+    teleop = PACKAGE / 'nodes' / 'teleop_node.py'
+    assert 'monowheel_sim.nodes.interfaces' in imports(teleop)
+    assert 'monowheel_sim.config.teleop' in imports(teleop)
+
+
+@pytest.mark.parametrize('node', NODES)
+def test_no_node_imports_another(node: str) -> None:
+    path = PACKAGE / 'nodes' / f'{node}.py'
+    others = {f'monowheel_sim.nodes.{n}' for n in NODES if n != node}
+    assert not imports(path) & others
+
+
+def test_the_model_imports_nothing_of_the_package_outside_it() -> None:
+    for path in sorted((PACKAGE / 'model').glob('*.py')):
+        outside = {m for m in imports(path) if not m.startswith('monowheel_sim.model')}
+        assert not outside, (path.name, outside)
