@@ -34,13 +34,28 @@ def module_name(path: Path) -> str:
     return '.'.join(parts[:-1] if parts[-1] == '__init__' else parts)
 
 
-def imports(path: Path) -> set[str]:
-    """Return the package modules that ``path`` imports, relative imports resolved."""
+def _type_checking(node: ast.AST) -> bool:
+    """Whether ``node`` is an ``if TYPE_CHECKING:`` block."""
+    return (isinstance(node, ast.If) and isinstance(node.test, ast.Name)
+            and node.test.id == 'TYPE_CHECKING')
+
+
+def imports(path: Path, *, types: bool = True) -> set[str]:
+    """Return the package modules that ``path`` imports, relative imports resolved.
+
+    Imports at any depth count (in functions too); with ``types`` false those in an
+    ``if TYPE_CHECKING:`` block (for annotations only) do not.
+    """
     here = module_name(path).split('.')
     if path.name != '__init__.py':
         here = here[:-1]  # the package the module is in
+    tree = ast.parse(path.read_text(encoding='utf-8'))
+    if not types:
+        for block in [n for n in ast.walk(tree) if _type_checking(n)]:
+            assert isinstance(block, ast.If)
+            block.body = []
     found: set[str] = set()
-    for node in ast.walk(ast.parse(path.read_text(encoding='utf-8'))):
+    for node in ast.walk(tree):
         if isinstance(node, ast.Import):
             found.update(a.name for a in node.names if a.name.startswith('monowheel_sim'))
         elif isinstance(node, ast.ImportFrom):
@@ -72,3 +87,48 @@ def test_the_model_imports_nothing_of_the_package_outside_it() -> None:
     for path in sorted((PACKAGE / 'model').glob('*.py')):
         outside = {m for m in imports(path) if not m.startswith('monowheel_sim.model')}
         assert not outside, (path.name, outside)
+
+
+def cycle(modules: dict[str, set[str]]) -> list[str] | None:
+    """Return one import cycle among ``modules`` (name -> what it imports), or None."""
+    state: dict[str, int] = {}  # 1: on the current path, 2: done
+    path: list[str] = []
+
+    def visit(name: str) -> list[str] | None:
+        state[name] = 1
+        path.append(name)
+        for dep in sorted(modules.get(name, set())):
+            if state.get(dep) == 1:
+                return [*path[path.index(dep):], dep]
+            if dep in modules and dep not in state:
+                found = visit(dep)
+                if found:
+                    return found
+        path.pop()
+        state[name] = 2
+        return None
+
+    for name in sorted(modules):
+        if name not in state:
+            found = visit(name)
+            if found:
+                return found
+    return None
+
+
+def test_the_cycle_finder_finds_a_cycle() -> None:
+    assert cycle({'a': {'b'}, 'b': {'c'}, 'c': {'a'}}) == ['a', 'b', 'c', 'a']
+    assert cycle({'a': {'b'}, 'b': {'c'}, 'c': set()}) is None
+
+
+def test_the_model_has_no_import_cycle() -> None:
+    # Every import that runs counts, at import or at call time. (For annotations only,
+    # powertrain names dynamics' Coefficients: the one edge left against the floors.)
+    files = [p for p in (PACKAGE / 'model').glob('*.py') if p.name != '__init__.py']
+    assert cycle({module_name(p): imports(p, types=False) for p in files}) is None
+    # The equations (dynamics) do not know their integrator, and the integrator does not know
+    # the facade (monowheel), not even for its annotations.
+    every = {module_name(p): imports(p) for p in files}
+    assert 'monowheel_sim.model.integrator' not in every['monowheel_sim.model.dynamics']
+    assert not every['monowheel_sim.model.integrator'] & {'monowheel_sim.model.monowheel',
+                                                          'monowheel_sim.model'}

@@ -18,9 +18,10 @@ ROS, so offline tools and tests use it directly.
 """
 
 from .actuators import limit_couples
-from .dynamics import VARIANTS, Evaluation, Mode, MonowheelModel, State, Variant
+from .dynamics import VARIANTS, Mode, State, Variant
 from .errors import InputError, ParameterError
 from .integrator import SimulationResult, advance, simulate, step
+from .monowheel import Evaluation, MonowheelModel
 from .params import PARAMETER_NAMES, PARAMETER_SPECS, MonowheelParams, ParamSpec
 from .steady_state import (
     ConstantSpeedLimit,

@@ -38,8 +38,8 @@ import numpy as np
 import numpy.typing as npt
 
 from .batch import BatchModel, simulate_batch
-from .dynamics import MonowheelModel
 from .errors import ParameterError
+from .monowheel import MonowheelModel
 from .params import MonowheelParams
 
 __all__ = ['CRITERIA', 'Criterion', 'FrictionLimits', 'ManoeuvreMap', 'RampResponse',

@@ -36,9 +36,10 @@ import numpy.typing as npt
 
 from .actuators import limit_values
 from .compiled import Kernel, prange
-from .dynamics import Coefficients, MonowheelModel, Variant, engine_speed
+from .dynamics import Coefficients, Variant, engine_speed
 from .errors import InputError
 from .integrator import advance_vehicle
+from .monowheel import MonowheelModel
 from .params import MonowheelParams
 
 __all__ = ['BatchModel', 'BatchResult', 'limit_couples_batch', 'simulate_batch']

@@ -69,12 +69,9 @@ inside the integrator, to the couples requested for the step, unless the coeffic
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
 import math
 from typing import Literal, NamedTuple
 
-from .errors import InputError
-from .params import MonowheelParams
 from .powertrain import (
     CURVE,
     CURVE_POINTS,
@@ -83,7 +80,6 @@ from .powertrain import (
     HOLD,
     POWER,
     REV_TOL,
-    TORQUE,
     braking_bound,
     drive_bound,
     drive_piece,
@@ -91,7 +87,7 @@ from .powertrain import (
     piece_value,
 )
 
-__all__ = ['VARIANTS', 'Coefficients', 'Evaluation', 'Mode', 'MonowheelModel', 'State', 'Variant']
+__all__ = ['VARIANTS', 'Coefficients', 'Mode', 'State', 'Variant']
 
 Variant = Literal['full', 'paper', 'printed']
 VARIANTS: tuple[Variant, ...] = ('full', 'paper', 'printed')
@@ -106,323 +102,13 @@ State = tuple[float, float, float, float]
 #: engine speed is held at max_engine_speed by a reaction couple).
 Mode = tuple[int, int, int]
 
-#: Names of the engine modes in :attr:`Evaluation.engine_limit`.
-_LIMIT_NAMES = {TORQUE: 'torque', POWER: 'power', CUT: 'speed', HOLD: 'speed'}
-
-
-@dataclass(frozen=True)
-class Evaluation:
-    """Everything the model knows at one state and input (SI units, signs as documented).
-
-    ``rolling_couple`` is the rolling-resistance couple of the ground on the wheel, positive
-    when it opposes forward rolling (its generalised force on theta2 is ``-rolling_couple``).
-    ``brake_couple`` is the couple of the brake on the frame (the wheel gets the opposite); it
-    is positive when the wheel turns forward relative to the frame (while the relative element
-    is stuck it is the whole reaction between frame and wheel beyond the drivetrain's couple).
-    ``fx`` is the tangential force of the ground on the tyre (positive forward), ``fy`` the
-    normal force (positive up).
-
-    The couples applied at this state: ``engine_torque`` Ce [N m], the engine's couple on its
-    shaft after the envelope (forward positive), and ``brake_torque`` Cb [N m], the brake's
-    limit after clamping. ``engine_speed`` [rad/s] is the engine's speed relative to the frame
-    (:meth:`MonowheelModel.engine_speed`); ``drive_couple`` [N m] the drivetrain's couple on
-    the wheel (the frame gets the opposite; ``paper``: on the wheel only): ne * Ce, times the
-    efficiency in drive and divided by it in overrun. ``engine_limit`` says which limit shapes
-    Ce: ``'none'``, ``'torque'``, ``'power'``, ``'curve'`` (the table), ``'braking torque'``,
-    ``'braking power'`` or ``'speed'`` (the rev limiter).
-
-    The powers are those of each agent on the system, in W (dissipation is negative):
-    ``engine_power`` = Ce * engine_speed, ``drivetrain_power`` the drivetrain's loss.
-    """
-
-    theta1_ddot: float
-    theta2_ddot: float
-    fx: float
-    fy: float
-    rolling_couple: float
-    brake_couple: float
-    mode: Mode
-    engine_power: float
-    brake_power: float
-    damping_power: float
-    rolling_power: float
-    drag_power: float
-    drivetrain_power: float
-    engine_torque: float
-    brake_torque: float
-    engine_speed: float
-    drive_couple: float
-    engine_limit: str
-
-    @property
-    def total_power(self) -> float:
-        """Sum of all powers: the rate of change of :meth:`MonowheelModel.energy` [W]."""
-        return (self.engine_power + self.drivetrain_power + self.brake_power
-                + self.damping_power + self.rolling_power + self.drag_power)
-
-
-class MonowheelModel:
-    """The monowheel's dynamics for one vehicle and one variant.
-
-    The model is immutable: it precomputes the constant coefficients of the mass matrix and
-    force terms from ``params``. Build a new model for new parameters. ``c`` are the
-    coefficients with the vehicle's limits, ``free`` the same without any (``limited`` false).
-    """
-
-    def __init__(self, params: MonowheelParams | None = None, variant: Variant = 'full') -> None:
-        """Create the model; ``variant`` is ``"full"`` (default), ``"paper"`` or ``"printed"``."""
-        if variant not in VARIANTS:
-            msg = f'variant: must be one of {", ".join(VARIANTS)}, got {variant!r}'
-            raise ValueError(msg)
-        p = params if params is not None else MonowheelParams()
-        self.params = p
-        self.variant: Variant = variant
-        full = variant == 'full'
-        R, M1, M2 = p.wheel_radius, p.body_mass, p.wheel_mass
-        rho1, g = p.body_cog_distance, p.gravity
-        n3, ne = p.pinion_ratio, p.engine_ratio
-        J3, Je = p.pinion_inertia, p.engine_inertia
-        s, kS = p.rolling_resistance_length, p.air_drag_coefficient
-        if full:
-            # T = 1/2 M2 (R th2')^2 + 1/2 J2 th2'^2 + 1/2 M1 |v_G1|^2 + 1/2 J1 th1'^2
-            #   + 1/2 J3 (th1' + n3 (th2' - th1'))^2 + 1/2 Je (th1' + ne (th2' - th1'))^2
-            m11 = M1 * rho1**2 + p.body_inertia + J3 * (1 - n3) ** 2 + Je * (1 - ne) ** 2
-            m12c = J3 * n3 * (1 - n3) + Je * ne * (1 - ne)
-            m22 = (M1 + M2) * R**2 + p.wheel_inertia + J3 * n3**2 + Je * ne**2
-            mrho = M1 * rho1  # first moment of the moving-CoG mass about O
-            mass = M1 + M2
-            damping = p.bearing_damping
-            eta = p.drivetrain_efficiency
-            drag_arm = p.effective_drag_height - R
-        else:
-            # Paper eq. (14): the whole mass M at the system CoG distance rho, rotors on the wheel.
-            mass = M1 + M2
-            rho = p.system_cog_distance
-            m11 = mass * rho**2 + p.body_inertia
-            m12c = 0.0
-            m22 = mass * R**2 + p.wheel_inertia + J3 * n3**2 + Je * ne**2
-            mrho = mass * rho  # = M1 * rho1
-            damping = 0.0
-            eta = 1.0
-            drag_arm = 0.0
-        e = p.envelope
-        #: The coefficients of the equations with the vehicle's limits (see :class:`Coefficients`).
-        self.c = Coefficients(
-            full, variant == 'printed', p.body_cog_angle, R, ne, s, kS, m11, m12c, m22, mrho,
-            mass, damping,
-            mrho * R,  # m12s: m12 = m12c - m12s * sin(phi)
-            mrho * g,  # gravity_moment: f1 gravity term; V = mrho * g * (1 - sin(phi)) >= 0
-            mass * g,  # weight
-            2.0 * mrho * R if variant == 'printed' else 0.0,  # spurious: eq. (20) as printed
-            drag_arm, eta < 1.0, eta, 1.0 / eta,
-            full and (eta < 1.0 or e.bzero != e.dzero),  # jump (see relative_on)
-            *e)
-        #: The same without any limit (the couples act as requested).
-        self.free = self.c._replace(limited=False)
-
-    # ------------------------------------------------------------------ public API
-
-    def engine_speed(self, state: Sequence[float]) -> float:
-        """Engine shaft speed relative to the frame, ne * (theta2_dot - theta1_dot) [rad/s].
-
-        Positive when the wheel turns forward relative to the frame. In the paper variants the
-        rotors are geared to the wheel alone: ne * theta2_dot.
-        """
-        return engine_speed(self.c, state)
-
-    def accelerations(self, state: Sequence[float], engine_torque: float,
-                      brake_torque: float = 0.0, *,
-                      apply_limits: bool = True) -> tuple[float, float]:
-        """Return (theta1_ddot, theta2_ddot) in rad/s^2 for requested couples Ce and Cb >= 0.
-
-        The couples [N m] pass the vehicle's limits at this state, as in the integrator
-        (``apply_limits`` false: they act as requested). Raises
-        :class:`~monowheel_sim.model.errors.InputError` for a non-finite state or input.
-        """
-        c = self.c if apply_limits else self.free
-        x = self.check_state(state)
-        ce, cb = self.check_inputs(engine_torque, brake_torque)
-        cb = brake_limit(c, cb)
-        mode = mode_at(c, x, ce, cb)
-        a1, a2, _, _, _, _ = solve(c, x, ce, cb, mode)
-        return a1, a2
-
-    def contact_forces(self, state: Sequence[float], engine_torque: float,
-                       brake_torque: float = 0.0) -> tuple[float, float]:
-        """Return (Fx, Fy) in N: ground on tyre, tangential (forward +) and normal (up +)."""
-        e = self.evaluate(state, engine_torque, brake_torque)
-        return e.fx, e.fy
-
-    def applied_couples(self, state: Sequence[float], engine_torque: float,
-                        brake_torque: float = 0.0) -> tuple[float, float]:
-        """Return the couples (Ce, Cb) [N m] that act at ``state`` for the requested ones.
-
-        What :func:`~monowheel_sim.model.integrator.advance` applies: Ce after the engine's
-        envelope (at the rev limiter, the couple that holds the speed), Cb clamped to
-        [0, max_brake_torque]. See :meth:`evaluate` for everything else at the state.
-        """
-        x = self.check_state(state)
-        ce, cb = self.check_inputs(engine_torque, brake_torque)
-        cb = brake_limit(self.c, cb)
-        mode = self.mode_at(x, ce, cb)
-        return self.solve(x, ce, cb, mode)[5], cb
-
-    def evaluate(self, state: Sequence[float], engine_torque: float,
-                 brake_torque: float = 0.0, *, apply_limits: bool = True) -> Evaluation:
-        """Accelerations, contact forces, couples and powers at one state and requested input.
-
-        ``apply_limits`` false: the couples act as requested (the coefficients ``free``).
-        """
-        c = self.c if apply_limits else self.free
-        x = self.check_state(state)
-        ce, cb = self.check_inputs(engine_torque, brake_torque)
-        cb = brake_limit(c, cb)
-        mode = mode_at(c, x, ce, cb)
-        a1, a2, rr, brake, _, couple = solve(c, x, ce, cb, mode)
-        w1, w2 = x[2], x[3]
-        fx, fy = self._contact(x, a1, a2)
-        omega = engine_speed(c, x)
-        side = engine_side(c, mode, couple)
-        drive = transmitted(c, couple, side)
-        if c.full:
-            rel = w2 - w1
-            engine_power = couple * omega
-            drivetrain_power = drive * rel - engine_power
-            brake_power = -brake * rel
-            damping_power = -c.damping * rel * rel
-            rolling_power = -rr * w2
-        else:
-            # Paper variants: brake and rolling resistance are one wheel couple; split it back.
-            engine_power = couple * omega
-            drivetrain_power = 0.0
-            # (At rest the split is indeterminate but the powers are zero anyway.)
-            brake_share = math.copysign(min(cb, abs(rr)), rr)
-            brake_power = -brake_share * w2
-            damping_power = 0.0
-            rr -= brake_share
-            rolling_power = -rr * w2
-            brake = brake_share
-        v = c.R * w2
-        # Drag: the force -kS v|v| at height h does work on the wheel centre and, through its
-        # moment about the axle, on the frame's rotation.
-        drag_power = -c.drag * abs(v) ** 3 - c.drag * v * abs(v) * c.drag_arm * w1
-        return Evaluation(a1, a2, fx, fy, rr, brake, mode, engine_power, brake_power,
-                          damping_power, rolling_power, drag_power, drivetrain_power, couple,
-                          cb, omega, drive, _limit_name(mode[2], side))
-
-    def step(self, state: Sequence[float], engine_torque: float, brake_torque: float,
-             dt: float) -> State:
-        """Advance ``state`` by ``dt`` s with the requested couples held (RK4, exact events).
-
-        See :func:`monowheel_sim.model.integrator.step`.
-        """
-        from .integrator import step  # at call time: no import cycle with the integrator
-
-        return step(self, state, engine_torque, brake_torque, dt)
-
-    def energy(self, state: Sequence[float]) -> float:
-        """Kinetic plus potential energy [J]; potential is zero with the CoG at its lowest.
-
-        (The ``printed`` equations conserve no energy; this is the paper's T + V for them.)
-        """
-        th1, _, w1, w2 = self.check_state(state)
-        phi = self.c.alpha + th1
-        m12 = self.c.m12c - self.c.m12s * math.sin(phi)
-        kinetic = 0.5 * (self.c.m11 * w1 * w1 + 2.0 * m12 * w1 * w2 + self.c.m22 * w2 * w2)
-        return kinetic + self.c.gravity_moment * (1.0 - math.sin(phi))
-
-    def normal_force(self, state: Sequence[float], theta1_ddot: float) -> float:
-        """Return the normal force Fy [N] for a frame acceleration (vertical momentum balance)."""
-        phi = self.c.alpha + state[0]
-        w1 = state[2]
-        c = self.c
-        return c.weight + c.mrho * (math.sin(phi) * w1 * w1 - math.cos(phi) * theta1_ddot)
-
-    # ------------------------------------------------------------------ validation
-
-    @staticmethod
-    def check_state(state: Sequence[float]) -> State:
-        """Return the state as a tuple of 4 floats or raise :class:`InputError`."""
-        try:
-            a, b, c, d = state
-            th1, th2, w1, w2 = float(a), float(b), float(c), float(d)
-        except (TypeError, ValueError) as exc:
-            msg = (f'state: must be 4 numbers (theta1, theta2, theta1_dot, theta2_dot), '
-                   f'got {state!r}')
-            raise InputError(msg) from exc
-        if not (math.isfinite(th1) and math.isfinite(th2)
-                and math.isfinite(w1) and math.isfinite(w2)):
-            msg = f'state: must be finite, got {(th1, th2, w1, w2)!r}'
-            raise InputError(msg)
-        return th1, th2, w1, w2
-
-    @staticmethod
-    def check_inputs(engine_torque: float, brake_torque: float) -> tuple[float, float]:
-        """Return (Ce, Cb) as floats or raise :class:`InputError` (non-finite, or Cb < 0)."""
-        if type(engine_torque) is not float or type(brake_torque) is not float or not (
-                math.isfinite(engine_torque) and math.isfinite(brake_torque)):
-            # Slow path only for unusual types or values (the check runs every step).
-            for name, value in (('engine_torque', engine_torque),
-                                ('brake_torque', brake_torque)):
-                if isinstance(value, bool) or not isinstance(value, (int, float)):
-                    msg = (f'{name}: must be a real number, got {type(value).__name__} '
-                           f'{value!r}')
-                    raise InputError(msg)
-                if not math.isfinite(value):
-                    msg = f'{name}: must be finite, got {value!r}'
-                    raise InputError(msg)
-        if brake_torque < 0.0:
-            msg = f'brake_torque: must be >= 0 N m, got {brake_torque!r}'
-            raise InputError(msg)
-        return float(engine_torque), float(brake_torque)
-
-    # ------------------------------------------------------------------ the equations
-
-    def solve(self, x: State, ce: float, cb: float,
-              mode: Mode) -> tuple[float, float, float, float, float, float]:
-        """Accelerations and couples in a given mode (no validation; see :func:`solve`)."""
-        return solve(self.c, x, ce, cb, mode)
-
-    def mode_at(self, x: State, ce: float, cb: float) -> Mode:
-        """Return the mode at a state (see :func:`mode_at`)."""
-        return mode_at(self.c, x, ce, cb)
-
-    def mode_consistent(self, x: State, ce: float, cb: float, mode: Mode) -> bool:
-        """Return True if ``mode`` is consistent at ``x`` (see :func:`mode_consistent`)."""
-        return mode_consistent(self.c, x, ce, cb, mode)
-
-    def _contact(self, x: State, a1: float, a2: float) -> tuple[float, float]:
-        """Contact forces from the momentum of the whole system (moving-CoG mass mrho)."""
-        th1, _, w1, w2 = x
-        phi = self.c.alpha + th1
-        sphi, cphi = math.sin(phi), math.cos(phi)
-        v = self.c.R * w2
-        # Horizontal: Fx - drag = M2 * xO'' + M1 * xG1''  (xO = R theta2, O at constant height).
-        fx = (self.c.mass * self.c.R * a2 - self.c.mrho * (sphi * a1 + cphi * w1 * w1)
-              + self.c.drag * v * abs(v))
-        # Vertical: Fy - (M1 + M2) g = M1 * yG1''.
-        fy = self.c.weight + self.c.mrho * (sphi * w1 * w1 - cphi * a1)
-        return fx, fy
-
-
-def _limit_name(se: int, side: int) -> str:
-    """Name of engine mode ``se`` for an engine turning ``side`` (Evaluation.engine_limit)."""
-    piece = abs(se)
-    if se == FREE:
-        return 'none'
-    if piece >= CURVE and piece < CUT:
-        return 'curve'
-    name = _LIMIT_NAMES[piece]
-    if piece in (TORQUE, POWER) and se * side < 0:
-        return 'braking ' + name
-    return name
-
 
 # ---------------------------------------------------------------------- the equations
 # Plain functions of the coefficients ``c`` and floats, written once for two callers: the
-# scalar model above (CPython) and the batch integrator (monowheel_sim.model.batch), which
-# compiles these very functions with numba. Hence only floats, ints, tuples and math here;
-# each function runs four or more times per RK4 step: locals over attribute look-ups, on purpose.
+# scalar model (CPython; its facade is .monowheel.MonowheelModel) and the batch integrator
+# (monowheel_sim.model.batch), which compiles these very functions with numba. Hence only
+# floats, ints, tuples and math here; each function runs four or more times per RK4 step:
+# locals over attribute look-ups, on purpose.
 
 
 class Coefficients(NamedTuple):

@@ -23,6 +23,11 @@ the state is advanced to it, a velocity that reached zero is set exactly to zero
 speed that reached its limit exactly to the limit), and the rest of the step is integrated in
 the new mode. A stuck element's velocity therefore stays exactly zero, and an engine held at
 its limit stays exactly there: no chatter and no creep.
+
+The integrator works on the coefficients (:class:`~.dynamics.Coefficients`); the functions
+that take a model need only what :class:`Vehicle` names, which
+:class:`~monowheel_sim.model.MonowheelModel` (the facade, in :mod:`.monowheel`, above this
+module) provides. This module never imports the facade.
 """
 
 from __future__ import annotations
@@ -30,7 +35,7 @@ from __future__ import annotations
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 import math
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 import numpy as np
 import numpy.typing as npt
@@ -50,20 +55,37 @@ from .dynamics import (
 from .errors import InputError
 from .powertrain import CUT, FREE, HOLD
 
-if TYPE_CHECKING:
-    from .dynamics import MonowheelModel
-
 __all__ = [
     'MAX_STEP',
     'MIN_STEP',
     'Sample',
     'SimulationResult',
+    'Vehicle',
     'advance',
     'advance_vehicle',
     'simulate',
     'step',
     'trajectory',
 ]
+
+
+class Vehicle(Protocol):
+    """What the integrator needs of a model (:class:`~monowheel_sim.model.MonowheelModel`)."""
+
+    @property
+    def c(self) -> Coefficients:
+        """The coefficients with the vehicle's limits."""
+
+    @property
+    def free(self) -> Coefficients:
+        """The same coefficients without any limit (``limited`` false)."""
+
+    def check_state(self, state: Sequence[float]) -> State:
+        """Return the state as 4 floats or raise :class:`~monowheel_sim.model.InputError`."""
+
+    def check_inputs(self, engine_torque: float, brake_torque: float) -> tuple[float, float]:
+        """Return (Ce, Cb) [N m] as floats or raise :class:`~monowheel_sim.model.InputError`."""
+
 
 #: Largest time step [s] the tools and the node accept. Measured on the default vehicle and the
 #: default couple profile of ``simulate`` (30 s, against a 0.1 ms reference): 1 ms keeps the
@@ -194,7 +216,7 @@ def _check_dt(dt: float) -> None:
         raise InputError(msg)
 
 
-def step(model: MonowheelModel, state: Sequence[float], engine_torque: float,
+def step(model: Vehicle, state: Sequence[float], engine_torque: float,
          brake_torque: float, dt: float) -> State:
     """Advance ``state`` by ``dt`` seconds with the requested couples held (RK4 + events).
 
@@ -209,7 +231,7 @@ def step(model: MonowheelModel, state: Sequence[float], engine_torque: float,
     return advance_vehicle(model.c, x, ce, cb, float(dt))
 
 
-def advance(model: MonowheelModel, x: State, ce: float, cb: float, dt: float) -> State:
+def advance(model: Vehicle, x: State, ce: float, cb: float, dt: float) -> State:
     """:func:`step` without the input checks, for callers that have validated the inputs.
 
     ``x`` must be a tuple of 4 finite floats, ``ce`` and ``cb >= 0`` finite floats and
@@ -300,7 +322,7 @@ def _steps(duration: float, dt: float) -> int:
     return max(0, math.ceil(duration / dt - 1e-9))
 
 
-def trajectory(model: MonowheelModel, duration: float, *, dt: float = 1e-3,
+def trajectory(model: Vehicle, duration: float, *, dt: float = 1e-3,
                engine_torque: Profile = 0.0, brake_torque: Profile = 0.0,
                initial_state: Sequence[float] = (0.0, 0.0, 0.0, 0.0),
                apply_limits: bool = True) -> Iterator[Sample]:
@@ -332,7 +354,7 @@ def trajectory(model: MonowheelModel, duration: float, *, dt: float = 1e-3,
     yield Sample(n, n * dt, x, ce, cb)
 
 
-def simulate(model: MonowheelModel, duration: float, *, dt: float = 1e-3,
+def simulate(model: Vehicle, duration: float, *, dt: float = 1e-3,
              engine_torque: Profile = 0.0, brake_torque: Profile = 0.0,
              initial_state: Sequence[float] = (0.0, 0.0, 0.0, 0.0),
              apply_limits: bool = True) -> SimulationResult:

@@ -35,7 +35,8 @@ import math
 
 from scipy.optimize import brentq
 
-from .dynamics import VARIANTS, MonowheelModel, Variant
+from .dynamics import VARIANTS, Variant
+from .monowheel import MonowheelModel
 from .params import MonowheelParams
 from .powertrain import curve_value
 
