@@ -57,6 +57,7 @@ MODULE_TO_ROSDEP = {
     'scipy': 'python3-scipy',
     'yaml': 'python3-yaml',
     'matplotlib': 'python3-matplotlib',
+    'PIL': 'python3-pil',  # Pillow: plot --animate writes GIFs through matplotlib's PillowWriter
     'rosbags': 'python3-rosbags-pip',
     'mcap': 'python3-mcap-pip',
     'numba': 'python3-numba',
@@ -91,6 +92,7 @@ ROSDEP_TO_PYPI = {
     'python3-scipy': 'scipy',
     'python3-yaml': 'pyyaml',
     'python3-matplotlib': 'matplotlib',
+    'python3-pil': 'pillow',
     'python3-rosbags-pip': 'rosbags',
     'python3-mcap-pip': 'mcap',
     'python3-numba': 'numba',

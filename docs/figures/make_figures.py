@@ -18,12 +18,15 @@ Run from the repository root: ``.venv/bin/python docs/figures/make_figures.py``.
 
 conventions.png: the vehicle at a tilted frame angle with the coordinates and forces.
 pull_away.png:   the offline simulation's default profile (simulate's --segments default).
+over_the_top.gif: a full brake (600 N m) from 3.5 m/s, just above the 3.35 m/s at which a
+                 locked brake takes the default vehicle's frame over the top (plot --animate).
 """
 
 from __future__ import annotations
 
 import math
 from pathlib import Path
+import tempfile
 
 import matplotlib
 
@@ -33,7 +36,9 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from monowheel_sim.model import MonowheelModel, MonowheelParams, simulate
+from monowheel_sim.tools.plot import main as plot_main
 from monowheel_sim.tools.simulate import DEFAULT_SEGMENTS, parse_segments
+from monowheel_sim.tools.simulate import main as simulate_main
 
 HERE = Path(__file__).resolve().parent
 
@@ -127,7 +132,21 @@ def pull_away(path: Path) -> None:
     plt.close(fig)
 
 
+def over_the_top(path: Path) -> None:
+    """Animate a full brake from 3.5 m/s with ``plot --animate`` (a simulate CSV)."""
+    p = MonowheelParams()
+    with tempfile.TemporaryDirectory() as tmp:
+        csv_path = Path(tmp) / 'brake.csv'
+        assert simulate_main(['--duration', '3', '--segments', '0:0:600', '--initial', '0',
+                              '0', '0', repr(3.5 / p.wheel_radius), '--out',
+                              str(csv_path)]) == 0
+        assert plot_main([str(csv_path), '--animate', '--fps', '15', '--out', str(path),
+                          '--title', 'Full brake (600 N m) from 3.5 m/s: over the top']) == 0
+
+
 if __name__ == '__main__':
     conventions(HERE / 'conventions.png')
     pull_away(HERE / 'pull_away.png')
-    print(f'wrote {HERE / "conventions.png"} and {HERE / "pull_away.png"}')
+    over_the_top(HERE / 'over_the_top.gif')
+    print(f'wrote {HERE / "conventions.png"}, {HERE / "pull_away.png"} and '
+          f'{HERE / "over_the_top.gif"}')

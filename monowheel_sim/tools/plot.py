@@ -17,6 +17,7 @@ Example::
 
     plot runs/bag1 --params config/monowheel.yaml          # writes runs/bag1.png
     plot run.csv --out run.png
+    plot run.csv --animate --speedup 2 --out run.gif       # the vehicle moving, to scale
 
 One PNG with five panels over time: speed (and the ``cmd_vel`` set-point if recorded), frame
 angle, engine and brake couples, contact forces with the slip margin |Fx|/(mu Fy), and energy
@@ -386,6 +387,21 @@ def build_parser() -> argparse.ArgumentParser:
                         help='PNG to write (default: the input path with .png)')
     parser.add_argument('--title', default=None, help='figure title (default: names the '
                                                       'vehicle and the input)')
+    anim = parser.add_argument_group(
+        'animation', 'with --animate: an animation of the vehicle to scale, in sim time, '
+        'instead of the figure (default --out: the input path with .gif)')
+    anim.add_argument('--animate', action='store_true',
+                      help='write an animation (.gif, or .mp4 where ffmpeg is installed)')
+    anim.add_argument('--fps', type=int, default=20,
+                      help='frames per second of the animation (default: %(default)s)')
+    anim.add_argument('--speedup', type=float, default=1.0,
+                      help='sim seconds per second of animation (default: %(default)s, '
+                           'real time)')
+    anim.add_argument('--from', dest='start', type=float, default=None, metavar='T',
+                      help='first sim time [s] to animate, on the plot\'s time axis '
+                           '(default: the start)')
+    anim.add_argument('--to', dest='end', type=float, default=None, metavar='T',
+                      help='last sim time [s] to animate (default: the end)')
     return parser
 
 
@@ -409,8 +425,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (BagError, ParameterError, ValueError) as exc:
         print(f'plot: error: {exc}', file=sys.stderr)
         return 2
-    out = args.out or args.input.with_name(args.input.name + '.png' if args.input.is_dir()
-                                           else args.input.stem + '.png')
+    suffix = '.gif' if args.animate else '.png'
+    out = args.out or args.input.with_name(args.input.name + suffix if args.input.is_dir()
+                                           else args.input.stem + suffix)
     title = args.title or f'{vehicle}: {args.input.name}'
     try:
         out.parent.mkdir(parents=True, exist_ok=True)
@@ -421,6 +438,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     except OSError as exc:
         print(f'plot: error: cannot write {out}: {exc.strerror or exc}', file=sys.stderr)
         return 2
+    if args.animate:
+        return _animate(args, data, params, out, title)
     try:
         plot_run(data, out, title)
     except OSError as exc:
@@ -431,6 +450,24 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     print(f'plot: {args.input} ({len(data.t)} samples, {data.t[-1] - data.t[0]:.1f} s) '
           f'-> {out} ("{title}")')
+    return 0
+
+
+def _animate(args: argparse.Namespace, data: RunData, params: MonowheelParams, out: Path,
+             title: str) -> int:
+    from .animate import AnimationError, animate_run
+
+    try:
+        n = animate_run(data, params, out, title, fps=args.fps, speedup=args.speedup,
+                        start=args.start, end=args.end)
+    except AnimationError as exc:
+        print(f'plot: error: {exc}', file=sys.stderr)
+        return 2
+    except OSError as exc:
+        print(f'plot: error: cannot write {out}: {exc.strerror or exc}', file=sys.stderr)
+        return 2
+    print(f'plot: {args.input} -> {out} ({n} frames at {args.fps:g} fps, speedup '
+          f'{args.speedup:g}, "{title}")')
     return 0
 
 
