@@ -35,6 +35,43 @@ console_scripts = [
     'plot = monowheel_sim.launcher:plot',
 ]
 
+# What `pip install .` installs: the offline tools (simulate, analyze, plot) run with these.
+# No version bounds on what a ROS install provides from its system packages (numpy, scipy,
+# PyYAML, matplotlib, Pillow): colcon builds against those. rosbags and mcap come from pip in
+# both install paths (package.xml's python3-*-pip keys). test/test_packaging.py checks that
+# these agree with package.xml and cover what the tools import.
+install_requires = [
+    'numpy',
+    'scipy',
+    'PyYAML',
+    'matplotlib',
+    'pillow',
+    'rosbags>=0.11',
+    'mcap>=1.6',
+]
+# Optional layers: `pip install ".[ros,batch]"`.
+extras_require = {
+    # ROS 2 Kilted from PyPI wheels (sim_node, controller_node, teleop_node, record, demo).
+    'ros': [
+        'ros-rclpy[fastrtps]', 'ros-std-msgs', 'ros-geometry-msgs', 'ros-sensor-msgs',
+        'ros-nav-msgs', 'ros-rosgraph-msgs', 'ros-std-srvs', 'ros-diagnostic-msgs',
+        'ros-visualization-msgs',
+    ],
+    # ROS 2 Jazzy from PyPI wheels, instead of `ros`.
+    'jazzy': [
+        'ros-rclpy==7.1.6', 'ros-jazzy-rclpy==7.1.6', 'ros-jazzy-rmw-fastrtps-cpp',
+        'ros-jazzy-std-msgs', 'ros-jazzy-geometry-msgs', 'ros-jazzy-sensor-msgs',
+        'ros-jazzy-nav-msgs', 'ros-jazzy-rosgraph-msgs', 'ros-jazzy-std-srvs',
+        'ros-jazzy-diagnostic-msgs', 'ros-jazzy-visualization-msgs',
+    ],
+    # The compiled batch integrator (without numba it runs in CPython, much slower).
+    'batch': ['numba'],
+    # The python-control adapter (monowheel_sim.model.iosystem).
+    'control': ['control'],
+    # The test suite and the linters.
+    'dev': ['pytest', 'sympy', 'ruff', 'mypy'],
+}
+
 setup(
     name=package_name,
     version='0.1.0',
@@ -48,7 +85,8 @@ setup(
         (os.path.join('share', package_name, 'urdf'), sorted(glob('urdf/*.urdf'))),
         (os.path.join('share', package_name, 'rviz'), sorted(glob('rviz/*.rviz'))),
     ],
-    install_requires=['setuptools'],
+    install_requires=['setuptools', *install_requires],
+    extras_require=extras_require,
     zip_safe=True,
     maintainer='monowheel_sim developers',
     maintainer_email='monowheel-sim@example.com',

@@ -316,3 +316,103 @@ def test_keys_that_rosdistro_lacks_are_defined_in_the_package_rosdep_source():
     local = yaml.safe_load((ROOT / 'rosdep' / 'monowheel_sim.yaml').read_text(encoding='utf-8'))
     assert local['python3-mcap-pip']['ubuntu']['pip']['packages'] == ['mcap']
     assert 'python3-mcap-pip' in (ROOT / 'package.xml').read_text(encoding='utf-8')
+
+
+# ---------------------------------------------------------------------- pip's metadata
+
+
+def requirement_name(requirement: str) -> str:
+    """Return the normalised distribution name of a requirement ('ros-rclpy[fastrtps]' ...)."""
+    return normalise(re.split(r'[\[<>=!~; ]', requirement, maxsplit=1)[0])
+
+
+def test_pip_requirements_agree_with_package_xml():
+    # Every non-ROS exec_depend is a requirement of `pip install .` or of the batch extra
+    # (numba), and every requirement is an exec_depend: package.xml and setup.py say the same.
+    kwargs = setup_kwargs()
+    core = {requirement_name(r) for r in kwargs['install_requires']} - {'setuptools'}
+    extras = {name: {requirement_name(r) for r in reqs}
+              for name, reqs in kwargs['extras_require'].items()}
+    python_keys = {k for k in depends('exec_depend') if k.startswith('python3-')}
+    wanted = {normalise(ROSDEP_TO_PYPI[k]) for k in python_keys}
+    assert wanted == core | extras['batch']
+    # The ROS extras name the same packages as the requirements/<distro>.in files.
+    for extra, distro in (('ros', 'kilted'), ('jazzy', 'jazzy')):
+        listed = {requirement_name(line) for line in
+                  (ROOT / 'requirements' / f'{distro}.in').read_text().splitlines()
+                  if line.strip() and not line.startswith('#')}
+        assert extras[extra] == {n for n in listed if n.startswith('ros-')}, extra
+    # Each extra's requirements are pinned in the venv's requirements (installable together).
+    pins = pinned_requirements('kilted')
+    for name in ('ros', 'batch', 'dev'):
+        assert {n for n in extras[name]} <= {normalise(p) for p in pins}, name
+
+
+def _closure(names: set[str]) -> set[str]:
+    """Installed distributions needed by ``names``, their requirements recursively."""
+    seen: set[str] = set()
+    todo = list(names)
+    while todo:
+        name = todo.pop()
+        if name in seen:
+            continue
+        seen.add(name)
+        try:
+            requires = importlib.metadata.requires(name) or []
+        except importlib.metadata.PackageNotFoundError:
+            continue
+        todo.extend(requirement_name(r) for r in requires if 'extra ==' not in r)
+    return seen
+
+
+#: Distributions that a dependency imports when they happen to be installed, and does without.
+OPTIONAL_IMPORTS = {
+    'coverage': 'numba.misc.coverage_support imports it if installed (the venv has it for '
+                'pytest-cov); numba runs without it',
+}
+
+_LOADED = '''
+import importlib.metadata, json, sys
+before = set(sys.modules)  # what the interpreter loaded at start-up (.pth files), not the tool
+sys.argv = {argv!r}
+try:
+    from monowheel_sim.tools.{tool} import main
+    code = main(sys.argv[1:])
+finally:
+    dists = importlib.metadata.packages_distributions()
+    top = {{m.split('.')[0] for m in set(sys.modules) - before}}
+    found = sorted({{d for m in top for d in dists.get(m, [])}})
+    print('DISTRIBUTIONS ' + json.dumps(found))
+sys.exit(code)
+'''
+
+
+def test_pip_install_gives_what_the_offline_tools_import(tmp_path):
+    # The distributions whose modules simulate, analyze and plot (figure and animation) load
+    # when they run are all installed by `pip install .` (the requirements and theirs), or by
+    # the batch extra: pip's metadata is enough for the tools to run. (The ROS nodes need the
+    # ros extra; test_package_imports_are_exec_depends covers their imports.)
+    import json
+    import subprocess
+
+    kwargs = setup_kwargs()
+    core = {requirement_name(r) for r in kwargs['install_requires']}
+    allowed = _closure(core) | _closure({requirement_name(r) for r in
+                                         kwargs['extras_require']['batch']})
+    csv = tmp_path / 'run.csv'
+    runs = [
+        ('simulate', ['simulate', '--duration', '0.5', '--out', str(csv)]),
+        ('plot', ['plot', str(csv), '--out', str(tmp_path / 'run.png')]),
+        ('plot', ['plot', str(csv), '--animate', '--fps', '2', '--out',
+                  str(tmp_path / 'run.gif')]),
+        ('analyze', ['analyze', '--grid', '3', '--out', str(tmp_path / 'report')]),
+    ]
+    for tool, argv in runs:
+        done = subprocess.run([sys.executable, '-c', _LOADED.format(argv=argv, tool=tool)],
+                              capture_output=True, text=True, timeout=300, check=False,
+                              cwd=tmp_path)
+        assert done.returncode == 0, done.stderr
+        line = next(x for x in done.stdout.splitlines() if x.startswith('DISTRIBUTIONS '))
+        loaded = {normalise(d) for d in json.loads(line.split(' ', 1)[1])}
+        loaded -= {normalise(PACKAGE), 'pip', 'setuptools', *OPTIONAL_IMPORTS}
+        assert loaded <= allowed, (argv, sorted(loaded - allowed))

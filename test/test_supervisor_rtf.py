@@ -62,10 +62,13 @@ CONTROLLER = 'monowheel_sim.nodes.controller_node'
 #: fast as possible the recorder (a Python process on a shared machine) loses samples; the
 #: frame then coasts, and its swing (1.5 s period, amplitude kept but for the bearing damping)
 #: repeats its peak in the samples it gets, and the sim's own overturn check sees every step.
-MAX_SAMPLE_GAP = {1.0: 0.05, 10.0: 0.05, 0.0: 3.0}
+#: (As fast as possible the samples received depend on the machine's load, a reader starved
+#: for a second missing seconds of sim time: there the sim's own peak, ``Run.sim_peak``,
+#: covers the run instead; lockstep, issue 13, will make the samples deterministic.)
+MAX_SAMPLE_GAP = {1.0: 0.05, 10.0: 0.05}
 #: Smallest share of the 100 Hz samples a run must have recorded (at factor 0 a starved
 #: recorder got 39 % in one run on a loaded machine).
-MIN_SAMPLE_SHARE = {1.0: 0.9, 10.0: 0.9, 0.0: 0.25}
+MIN_SAMPLE_SHARE = {1.0: 0.9, 10.0: 0.9}
 
 
 @dataclass
@@ -79,14 +82,17 @@ class Loop:
 class Run:
     """Samples of one run: sim time [s] from the reset, frame angle theta1 [rad], speed [m/s].
 
-    ``overturned``: a sim_node ``vehicle`` diagnostics of the run said so (the sim checks the
-    frame at every publish step, so this does not depend on the samples the test received).
+    ``overturned``: a sim_node ``vehicle`` diagnostics of the run said so; ``sim_peak`` [rad]
+    the largest |frame angle from hanging| the sim saw since the run's reset
+    (``frame_angle_peak_rad``). The sim checks the frame at every publish step, so neither
+    depends on the samples the test received.
     """
 
     t: list[float]
     theta1: list[float]
     speed: list[float]
     overturned: bool
+    sim_peak: float
 
     @property
     def peak(self) -> float:
@@ -202,10 +208,11 @@ def run(loop: Loop, rtf: float, speed: float, setpoint: float, duration: float, 
     wait_until(lambda: len(vehicle_diagnostics(loop)) > during, TIMEOUT,
                'sim_node vehicle diagnostics after the run')
     overturned = any(d['overturned'] == 'true' for d in vehicle_diagnostics(loop))
+    sim_peak = float(vehicle_diagnostics(loop)[-1]['frame_angle_peak_rad'])
     msgs = loop.states.messages()
     assert t0 is not None
     return Run([stamp_ns(m) * 1e-9 - t0 for m in msgs], [m.position[0] for m in msgs],
-               [R * m.velocity[1] for m in msgs], overturned)
+               [R * m.velocity[1] for m in msgs], overturned, sim_peak)
 
 
 def vehicle_diagnostics(loop: Loop) -> list[dict[str, str]]:
@@ -242,9 +249,13 @@ def test_worst_steps_stay_within_max_frame_angle(loop: Loop, step: str, rtf: flo
           f'largest gap {got.largest_gap:.3f} s, peak frame angle '
           f'{math.degrees(got.peak):.1f} deg, final speed {got.speed[-1]:.2f} m/s')
     assert got.t[-1] >= (duration if done is None else 6.0)
-    assert got.largest_gap <= MAX_SAMPLE_GAP[rtf]
-    assert len(got.t) >= MIN_SAMPLE_SHARE[rtf] * got.t[-1] / 0.01
+    if rtf in MAX_SAMPLE_GAP:
+        assert got.largest_gap <= MAX_SAMPLE_GAP[rtf]
+        assert len(got.t) >= MIN_SAMPLE_SHARE[rtf] * got.t[-1] / 0.01
     assert got.peak <= LIMIT, math.degrees(got.peak)
+    # The sim saw every sample the test got (diagnostics carry 6 significant digits).
+    assert got.peak <= got.sim_peak * (1.0 + 1e-5)
+    assert got.sim_peak <= LIMIT, math.degrees(got.sim_peak)
     assert not got.overturned
     assert loop.controller.proc.poll() is None  # alive
     diag = fresh_diagnostics(loop)

@@ -235,6 +235,8 @@ class SimNode(Node):
         # Run-time statistics (diagnostics) and pacing state.
         self._paused = False
         self._reported_failure = False
+        #: Largest |frame angle from hanging| [rad] at the publish steps since start or ~/reset.
+        self._frame_peak = 0.0
         self._catch_ups = 0
         self._overruns = 0
         self._publish_failures = 0
@@ -473,8 +475,12 @@ class SimNode(Node):
         margin = abs(ev.fx) / (mu * ev.fy) if ev.fy > 0.0 else math.inf
         w.slip_margin = max(w.slip_margin, margin)
         w.min_fy = min(w.min_fy, ev.fy)
-        if math.sin(self._model.params.body_cog_angle + sample.state[0]) < 0.0:
+        phi = self._model.params.body_cog_angle + sample.state[0]
+        if math.sin(phi) < 0.0:
             w.overturned = True
+        # |frame angle from hanging|, phi - pi/2 wrapped to (-pi, pi].
+        self._frame_peak = max(self._frame_peak, abs(math.remainder(phi - 0.5 * math.pi,
+                                                                    2.0 * math.pi)))
 
     def _on_diagnostics(self) -> None:
         with self._gate:
@@ -570,6 +576,7 @@ class SimNode(Node):
                 'slip_margin_max': w.slip_margin,
                 'normal_force_min_n': w.min_fy if w.min_fy < math.inf else 'n/a',
                 'frame_angle_rad': theta1,
+                'frame_angle_peak_rad': self._frame_peak,
                 'overturned': overturned,
                 'numerical_failure': sim.failure or '',
             })
@@ -615,6 +622,7 @@ class SimNode(Node):
             self.get_logger().error(response.message)
             return response
         self._sim.reset(state)
+        self._frame_peak = 0.0
         self._reported_failure = False
         self._schedule()
         response.success = True
