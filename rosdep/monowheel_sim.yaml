@@ -26,3 +26,15 @@ python3-mcap-pip:
   osx:
     pip:
       packages: [mcap]
+# python-control (https://python-control.readthedocs.io), for monowheel_sim.model.iosystem
+# and its tests: on PyPI as `control`; rosdistro has no key for it.
+python3-control-pip:
+  debian:
+    pip:
+      packages: [control]
+  ubuntu:
+    pip:
+      packages: [control]
+  osx:
+    pip:
+      packages: [control]

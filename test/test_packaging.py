@@ -58,6 +58,7 @@ MODULE_TO_ROSDEP = {
     'yaml': 'python3-yaml',
     'matplotlib': 'python3-matplotlib',
     'PIL': 'python3-pil',  # Pillow: plot --animate writes GIFs through matplotlib's PillowWriter
+    'control': 'python3-control-pip',  # python-control (the [control] extra)
     'rosbags': 'python3-rosbags-pip',
     'mcap': 'python3-mcap-pip',
     'numba': 'python3-numba',
@@ -93,6 +94,7 @@ ROSDEP_TO_PYPI = {
     'python3-yaml': 'pyyaml',
     'python3-matplotlib': 'matplotlib',
     'python3-pil': 'pillow',
+    'python3-control-pip': 'control',
     'python3-rosbags-pip': 'rosbags',
     'python3-mcap-pip': 'mcap',
     'python3-numba': 'numba',
@@ -200,11 +202,24 @@ def test_package_xml_is_format_3_ament_python():
     assert root.findtext('export/build_type') == 'ament_python'
 
 
+#: Modules the package imports only for an optional layer (pip extra -> its requirement),
+#: inside the function that needs them, with a one-line ImportError naming the extra: not an
+#: exec_depend (a ROS install runs without them), a test_depend (the tests use them).
+OPTIONAL_IMPORTS_BY_EXTRA = {
+    'control': ('control', 'control'),  # monowheel_sim.model.iosystem.nonlinear_system
+}
+
+
 def test_package_imports_are_exec_depends():
     files = sorted((ROOT / PACKAGE).rglob('*.py'))
     assert files, f'no Python files under {PACKAGE}/'
-    problems = undeclared_imports(files, depends('exec_depend', 'depend'), {PACKAGE})
+    optional = {module for module, _ in OPTIONAL_IMPORTS_BY_EXTRA.values()}
+    problems = undeclared_imports(files, depends('exec_depend', 'depend'), {PACKAGE, *optional})
     assert not problems, '\n'.join(problems)
+    extras = setup_kwargs()['extras_require']
+    for extra, (module, requirement) in OPTIONAL_IMPORTS_BY_EXTRA.items():
+        assert requirement in extras[extra], (module, extra)
+        assert MODULE_TO_ROSDEP[module] in depends('test_depend'), module
 
 
 def test_test_imports_are_declared():
@@ -315,6 +330,7 @@ def test_keys_that_rosdistro_lacks_are_defined_in_the_package_rosdep_source():
 
     local = yaml.safe_load((ROOT / 'rosdep' / 'monowheel_sim.yaml').read_text(encoding='utf-8'))
     assert local['python3-mcap-pip']['ubuntu']['pip']['packages'] == ['mcap']
+    assert local['python3-control-pip']['ubuntu']['pip']['packages'] == ['control']
     assert 'python3-mcap-pip' in (ROOT / 'package.xml').read_text(encoding='utf-8')
 
 
@@ -344,7 +360,7 @@ def test_pip_requirements_agree_with_package_xml():
         assert extras[extra] == {n for n in listed if n.startswith('ros-')}, extra
     # Each extra's requirements are pinned in the venv's requirements (installable together).
     pins = pinned_requirements('kilted')
-    for name in ('ros', 'batch', 'dev'):
+    for name in ('ros', 'batch', 'control', 'dev'):
         assert {n for n in extras[name]} <= {normalise(p) for p in pins}, name
 
 
