@@ -100,3 +100,14 @@ def test_the_evaluation_and_the_slip_margin_agree_with_the_tyre_rule() -> None:
         margin = slip_margin(mu, ev.fx, ev.fy)
         assert (margin < 1.0) == (abs(ev.fx) < mu * ev.fy)
         assert margin == pytest.approx(abs(ev.fx) / (mu * ev.fy))
+
+
+def test_the_python_control_output_is_the_frame_angle_from_hanging() -> None:
+    from monowheel_sim.model.iosystem import output
+
+    params = replace(MonowheelParams(), body_cog_angle=1.2)
+    model = MonowheelModel(params)
+    for theta1 in (-4.0, -0.3, 0.0, 0.5 * PI - 1.2, 2.5):
+        y = output(0.0, (theta1, 0.0, 0.1, 5.0), (0.0, 0.0), {'model': model})
+        assert y[1] == frame_angle(1.2, theta1)
+        assert y[2] == model.engine_speed((theta1, 0.0, 0.1, 5.0))

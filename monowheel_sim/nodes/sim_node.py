@@ -67,7 +67,7 @@ from visualization_msgs.msg import MarkerArray
 from ..config import SIM_NODE_OPTION_NAMES, VehicleOptions, WorldOptions, check_sim_node
 from ..model import PARAMETER_NAMES, MonowheelModel, MonowheelParams, ParameterError, State
 from ..model.integrator import advance
-from ..model.measures import slip_margin
+from ..model.measures import frame_angle, slip_margin
 from . import messages
 from .interfaces import (
     DIAGNOSTICS_TOPIC,
@@ -227,6 +227,8 @@ class SimNode(Node):
         # Run-time statistics (diagnostics) and pacing state.
         self._paused = False
         self._reported_failure = False
+        #: Largest |frame angle from hanging| [rad] at the publish steps since start or ~/reset.
+        self._frame_peak = 0.0
         self._catch_ups = 0
         self._overruns = 0
         self._publish_failures = 0
@@ -464,8 +466,11 @@ class SimNode(Node):
         margin = slip_margin(self._model.params.friction_coefficient, ev.fx, ev.fy)
         w.slip_margin = max(w.slip_margin, margin)
         w.min_fy = min(w.min_fy, ev.fy)
-        if math.sin(self._model.params.body_cog_angle + sample.state[0]) < 0.0:
+        phi = self._model.params.body_cog_angle + sample.state[0]
+        if math.sin(phi) < 0.0:
             w.overturned = True
+        self._frame_peak = max(self._frame_peak, abs(frame_angle(
+            self._model.params.body_cog_angle, sample.state[0])))
 
     def _on_diagnostics(self) -> None:
         with self._gate:
@@ -562,6 +567,7 @@ class SimNode(Node):
                 'slip_margin_max': w.slip_margin,
                 'normal_force_min_n': w.min_fy if w.min_fy < math.inf else 'n/a',
                 'frame_angle_rad': theta1,
+                'frame_angle_peak_rad': self._frame_peak,
                 'overturned': overturned,
                 'numerical_failure': sim.failure or '',
             })
@@ -607,6 +613,7 @@ class SimNode(Node):
             self.get_logger().error(response.message)
             return response
         self._sim.reset(state)
+        self._frame_peak = 0.0
         self._reported_failure = False
         self._schedule()
         response.success = True
