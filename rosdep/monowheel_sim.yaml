@@ -38,3 +38,15 @@ python3-control-pip:
   osx:
     pip:
       packages: [control]
+# mcap-ros2-support (the mcap library's ROS 2 decoder), for test_demo's schema check: on PyPI
+# only; rosdistro has no key for it.
+python3-mcap-ros2-support-pip:
+  debian:
+    pip:
+      packages: [mcap-ros2-support]
+  ubuntu:
+    pip:
+      packages: [mcap-ros2-support]
+  osx:
+    pip:
+      packages: [mcap-ros2-support]

@@ -80,9 +80,36 @@ def test_demo_writes_a_readable_bag_a_png_and_a_summary(tmp_path: Path) -> None:
     # and on a loaded 2-core machine a reliable keep-last-10 stream can drop samples when the
     # recording process is starved: demand a substantial share, not all.
     assert counts['/joint_states'] > 200
+    check_every_schema_decodes_with_the_mcap_library(out / 'bag', counts)
     image = matplotlib.image.imread(out / 'demo.png')
     assert image.shape[0] > 500 and image.shape[1] > 500
     check_summary_against_header_stamps(out)
+
+
+def check_every_schema_decodes_with_the_mcap_library(bag: Path, counts: dict[str, int]
+                                                    ) -> None:
+    """Every message of every channel decodes with the mcap library's ROS 2 decoder.
+
+    mcap-ros2-support parses each channel's ros2msg schema (the message definition with its
+    dependencies) and decodes the CDR with it alone, as Foxglove and other MCAP tools do, with
+    no ROS type store: the bag is self-describing.
+    """
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    (file,) = bag.glob('*.mcap')
+    decoded: dict[str, int] = {}
+    with file.open('rb') as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        for schema, channel, _message, msg in reader.iter_decoded_messages():
+            assert schema is not None and schema.encoding == 'ros2msg', channel.topic
+            assert channel.message_encoding == 'cdr'
+            decoded[channel.topic] = decoded.get(channel.topic, 0) + 1
+            if channel.topic == '/powertrain_states':
+                assert list(msg.name) == ['engine', 'drivetrain', 'brake']
+            elif channel.topic == '/joint_states':
+                assert list(msg.name) == ['frame_joint', 'wheel_joint']
+    assert decoded == counts
 
 
 def summary_value(run: Path, row: str) -> float:
@@ -98,9 +125,9 @@ def check_summary_against_header_stamps(run: Path) -> None:
 
     Independently of the demo's code: joint_states decoded with rosbags' AnyReader and
     ordered by their header stamps; the distance from the wheel angle, the engine's energy
-    from the sim's own account of the couples it applied (the frame's joint effort is
-    -(ne Ce - brake - c (w2 - w1)); with the brake off that is ne Ce), integrated with the
-    header-stamp steps as the summary does (positive power only). Bag receive stamps are
+    from the sim's own account of what the engine did (powertrain_states: the engine's couple
+    times its speed), integrated with the header-stamp steps as the summary does (positive
+    power only). Bag receive stamps are
     not used: the demo's figures must not depend on how late the recorder took a message.
     """
     from rosbags.highlevel import AnyReader

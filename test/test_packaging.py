@@ -61,6 +61,7 @@ MODULE_TO_ROSDEP = {
     'control': 'python3-control-pip',  # python-control (the [control] extra)
     'rosbags': 'python3-rosbags-pip',
     'mcap': 'python3-mcap-pip',
+    'mcap_ros2': 'python3-mcap-ros2-support-pip',  # the schema test of test_demo
     'numba': 'python3-numba',
     'llvmlite': 'python3-numba',  # numba's compiler back end, installed with it
     'sympy': 'python3-sympy',
@@ -97,6 +98,7 @@ ROSDEP_TO_PYPI = {
     'python3-control-pip': 'control',
     'python3-rosbags-pip': 'rosbags',
     'python3-mcap-pip': 'mcap',
+    'python3-mcap-ros2-support-pip': 'mcap-ros2-support',
     'python3-numba': 'numba',
     'python3-sympy': 'sympy',
     'python3-pytest': 'pytest',
@@ -331,6 +333,8 @@ def test_keys_that_rosdistro_lacks_are_defined_in_the_package_rosdep_source():
     local = yaml.safe_load((ROOT / 'rosdep' / 'monowheel_sim.yaml').read_text(encoding='utf-8'))
     assert local['python3-mcap-pip']['ubuntu']['pip']['packages'] == ['mcap']
     assert local['python3-control-pip']['ubuntu']['pip']['packages'] == ['control']
+    assert local['python3-mcap-ros2-support-pip']['ubuntu']['pip']['packages'] == [
+        'mcap-ros2-support']
     assert 'python3-mcap-pip' in (ROOT / 'package.xml').read_text(encoding='utf-8')
 
 
