@@ -50,6 +50,7 @@
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-sympy</test_depend>
   <test_depend>python3-control-pip</test_depend>
+  <test_depend>python3-gymnasium-pip</test_depend>
   <test_depend>python3-mcap-ros2-support-pip</test_depend>
   <test_depend>ament_copyright</test_depend>
   <test_depend>ament_flake8</test_depend>

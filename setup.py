@@ -68,6 +68,8 @@ extras_require = {
     'batch': ['numba'],
     # The python-control adapter (monowheel_sim.model.iosystem).
     'control': ['control'],
+    # The Gymnasium environments (monowheel_sim.envs).
+    'gym': ['gymnasium'],
     # The test suite and the linters.
     'dev': ['pytest', 'sympy', 'ruff', 'mypy'],
 }

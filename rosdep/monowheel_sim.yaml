@@ -50,3 +50,15 @@ python3-mcap-ros2-support-pip:
   osx:
     pip:
       packages: [mcap-ros2-support]
+# Gymnasium (https://gymnasium.farama.org), for monowheel_sim.envs and its tests: on PyPI;
+# rosdistro has no key for it.
+python3-gymnasium-pip:
+  debian:
+    pip:
+      packages: [gymnasium]
+  ubuntu:
+    pip:
+      packages: [gymnasium]
+  osx:
+    pip:
+      packages: [gymnasium]

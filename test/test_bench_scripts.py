@@ -42,3 +42,8 @@ def test_bench_peers_runs_without_mujoco():
     out = _run('bench_peers.py', '--duration', '0.2', '--batch-sizes', '4', '--repeats', '1',
                '--skip-mujoco', '--skip-fine-rk4')
     assert 'DOP853' in out and 'no-slip drift' in out
+
+
+def test_bench_envs_runs():
+    out = _run('bench_envs.py', '--steps', '20', '--sizes', '4', '--repeats', '1')
+    assert 'MonowheelVectorEnv, 4 vehicles' in out and 'CartPole-v1' in out
