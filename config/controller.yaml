@@ -5,8 +5,8 @@
 # to both nodes, e.g. with a /** section.
 /**/controller_node:
   ros__parameters:
-    control_rate_hz:       100.0                  # [Hz] control updates (one cmd_couples command) per second of sim time, clocked by the joint_states stamps (in (0, 10000])
-    use_stamped_cmd_vel:   false                  # [-] subscribe cmd_vel as geometry_msgs/TwistStamped instead of Twist (in lockstep: a set-point stamped t applies from the state at t on, and the update of a state waits for a set-point stamped at or after it) (true or false, read-only)
+    control_rate_hz:       100.0                  # [Hz] control updates (cmd_torque + cmd_brake) per second of sim time, clocked by the joint_states stamps (in (0, 10000])
+    use_stamped_cmd_vel:   false                  # [-] subscribe cmd_vel as geometry_msgs/TwistStamped instead of Twist (true or false, read-only)
     cmd_timeout:           3.0                    # [s] time without a cmd_vel, in both sim time and wall time, after which the set-point goes to 0 (a smooth stop at max_deceleration); 0 disables (in [0, 3600])
     max_speed:             30.0                   # [m/s] largest forward speed set-point (larger ones are clamped) (in [0, 1000])
     max_reverse_speed:     3.0                    # [m/s] largest reverse speed set-point magnitude (in [0, 1000])
@@ -23,8 +23,7 @@
     max_frame_angle:       0.7853981633974483     # [rad] largest frame swing from hanging the supervisor allows (45 deg) (in (0, 1.5708])
     supervisor_margin:     0.08726646259971647    # [rad] the supervisor's couple bound plans for max_frame_angle minus this (what the reduced frame model leaves out) (in [0, 1.5708])
     max_tilt_command:      0.5235987755982988     # [rad] largest quasi-static frame tilt the speed loop may ask for while the supervisor is on (limits acceleration and braking to what the frame can carry) (in (0, 1.5708])
-    max_loop_delay:        0.05                   # [s] largest sim time from a joint_states sample to the command computed from it taking effect; beyond it the controller holds its last couple computed from a fresh state, and beyond it for 0.2 s of sim time or beyond 3 times it (the sim outpaces the controller) it coasts with zero couples until the delay is back within it; 0 disables (not measured in lockstep, where it is 0 by construction) (in [0, 10])
+    max_loop_delay:        0.05                   # [s] largest sim time from a joint_states sample to the command computed from it taking effect; beyond it the controller holds its last couple computed from a fresh state, and beyond it for 0.2 s of sim time or beyond 3 times it (the sim outpaces the controller) it coasts with zero couples until the delay is back within it; 0 disables (in [0, 10])
     follow_vehicle:        true                   # [-] use the vehicle parameters of the node vehicle_source (read at start-up, followed through /parameter_events) instead of this node's own, which serve until they are confirmed (true or false)
-    vehicle_source:        "sim_node"             # [-] node whose vehicle parameters follow_vehicle follows, and with which lockstep registers: a node name, relative to this node's namespace unless it starts with / (non-empty)
+    vehicle_source:        "sim_node"             # [-] node whose vehicle parameters follow_vehicle follows: a node name, relative to this node's namespace unless it starts with / (non-empty)
     reset_speed_jump:      3.0                    # [m/s] a speed change between two state samples larger than this (or time going back) is a sim reset or restart: the controller restarts from the measured state (in (0, 1000])
-    lockstep:              false                  # [-] register with vehicle_source's lockstep (its world then waits for this controller's command at every step) and answer every state with a cmd_couples command stamped like it (true or false, read-only)

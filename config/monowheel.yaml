@@ -9,17 +9,13 @@
 /**/sim_node:
   ros__parameters:
     # The world's options (monowheel_sim/config/world.py); "read-only" ones
-    # can only be set at start-up. In a world_node fleet the world has them.
+    # can only be set at start-up.
     physics_rate_hz:  1000.0               # [Hz] physics steps per second of sim time, for every vehicle (dt = 1/rate, at most 0.01 s: the RK4 step that stays within 5e-7 rad of a converged run) (in [100, 100000], read-only)
-    real_time_factor: 1.0                  # [1] sim seconds per wall second; 0 = as fast as possible (in lockstep: the fastest the world may go) (in [0, 1000])
+    real_time_factor: 1.0                  # [1] sim seconds per wall second; 0 = as fast as possible (in [0, 1000])
     clock_rate_hz:    100.0                # [Hz] /clock messages per second of sim time; rounded to whole physics steps (in (0, 100000])
     publish_clock:    true                 # [-] publish /clock (the world owns sim time; other nodes use use_sim_time) (true or false, read-only)
-    lockstep:         false                # [-] advance one lockstep_period at a time: when every registered controller has sent its command for the current step, or on a ~/step request (true or false)
-    lockstep_period:  0.01                 # [s] sim time of one lockstep step (the controllers' control period); rounded to whole physics steps (in (0, 10])
-    lockstep_timeout: 1.0                  # [s] wall time a registered controller may take to answer a step; beyond it the controller is dropped and, with none left, the world runs free with a warning (in (0, 3600])
-    integrator:       "auto"               # [-] scalar (the model in CPython), batch (the compiled batch integrator, every vehicle in one call) or auto (batch from a number of vehicles on, where it was measured to be faster) (auto or scalar or batch)
     # The vehicle's own options (monowheel_sim/config/vehicle.py).
-    variant:            "full"               # [-] model variant: full (complete model) or paper (Deliu & Deliu 2009 as printed, corrected) (full or paper or printed, read-only)
+    variant:            "full"               # [-] model variant: full (the complete model), paper (the Lagrangian of the paper's energies, eqs. 14 and 17) or printed (eqs. 20 and 21 as printed, errors included) (full or paper or printed, read-only)
     publish_rate_hz:    100.0                # [Hz] state topics per second of sim time (joint_states, odom, wheel_pose, contact_wrench); rounded to whole physics steps (in (0, 100000])
     cmd_timeout:        0.5                  # [s] sim time without a command after which that command goes to 0; 0 disables (in [0, 3600])
     publish_markers:    true                 # [-] publish the markers topic (RViz) (true or false)

@@ -24,14 +24,12 @@ import pytest
 from monowheel_sim.config import (
     SIM_NODE_OPTION_NAMES,
     SIM_NODE_OPTIONS,
-    FleetOptions,
     Option,
     VehicleOptions,
     WorldOptions,
     check_sim_node,
     load_parameter_file,
     render_parameter_file,
-    render_world_file,
     vehicle_from_values,
 )
 from monowheel_sim.model import (
@@ -56,7 +54,6 @@ def test_defaults_are_valid() -> None:
     opts = check_sim_node({})
     assert opts.world.dt == 1e-3
     assert opts.world.steps_per(opts.vehicle.publish_rate_hz) == 10
-    assert opts.world.lockstep_steps == 10
     assert opts.vehicle.initial_state == (0.0, 0.0, 0.0, 0.0)
     assert WorldOptions() == opts.world and VehicleOptions() == opts.vehicle
 
@@ -73,9 +70,7 @@ def test_defaults_are_valid() -> None:
     ({'clock_rate_hz': 2000.0}, r'clock_rate_hz: must be <= physics_rate_hz'),
     ({'initial_theta1': 'x'}, r'initial_theta1: must be a real number, got str'),
     ({'real_time_factr': 1.0}, r'real_time_factr: unknown node parameter'),
-    ({'lockstep_period': 1e-5}, r'lockstep_period: must be >= one physics step \(0.001 s\)'),
-    ({'lockstep_timeout': 0.0}, r'lockstep_timeout: must be in \(0, 3600\] s, got 0.0'),
-    ({'integrator': 'fast'}, r'integrator: must be one of auto, scalar, batch'),
+    ({'lockstep': True}, r'lockstep: unknown node parameter'),  # no lockstep mode yet
 ])
 def test_bad_options_name_the_parameter_and_rule(values: dict, message: str) -> None:
     with pytest.raises(ParameterError, match=message):
@@ -95,25 +90,14 @@ def test_one_declaration_per_option() -> None:
     """
     assert WorldOptions.names() + VehicleOptions.names() == SIM_NODE_OPTION_NAMES
     assert [o.name for o in SIM_NODE_OPTIONS] == list(SIM_NODE_OPTION_NAMES)
-    for cls in (WorldOptions, VehicleOptions, FleetOptions):
+    for cls in (WorldOptions, VehicleOptions):
         defaults = cls()
         for declared in cls.declarations():
             assert isinstance(declared, Option) and declared.name
             assert getattr(defaults, declared.name) == declared.default
-    with pytest.raises(ParameterError, match=r'^lockstep: must be true or false, got str'):
-        WorldOptions(lockstep='yes')  # type: ignore[arg-type]  # checked on construction
+    with pytest.raises(ParameterError, match=r'^publish_clock: must be true or false, got str'):
+        WorldOptions(publish_clock='yes')  # type: ignore[arg-type]  # checked on construction
     assert WorldOptions(real_time_factor=2).real_time_factor == 2.0  # type: ignore[arg-type]
-
-
-def test_fleet_entries_are_namespace_and_file() -> None:
-    fleet = FleetOptions.from_mapping({'vehicles': ['mw1=a.yaml', '/mw2/x=b.yaml']})
-    assert fleet.vehicles == ('mw1=a.yaml', '/mw2/x=b.yaml')
-    for bad, message in ((['mw1'], r"vehicles: 'mw1': an entry is NAMESPACE=FILE"),
-                         (['1x=a.yaml'], r"vehicles: '1x=a.yaml': an entry is NAMESPACE=FILE"),
-                         (['mw1=a.yaml', 'mw1=b.yaml'], r'vehicles: namespace /mw1 given twice'),
-                         ('mw1=a.yaml', r'vehicles: must be a list of non-empty strings')):
-        with pytest.raises(ParameterError, match=message):
-            FleetOptions.from_mapping({'vehicles': bad})
 
 
 def test_every_parameter_has_a_descriptor_with_description_and_range() -> None:
@@ -127,7 +111,7 @@ def test_every_parameter_has_a_descriptor_with_description_and_range() -> None:
     assert not wheel.read_only
     assert SIM_PARAMETERS.descriptor('physics_rate_hz').read_only
     assert SIM_PARAMETERS.descriptor('variant').read_only
-    assert not SIM_PARAMETERS.descriptor('lockstep').read_only
+    assert not SIM_PARAMETERS.descriptor('real_time_factor').read_only
 
 
 def test_rendered_parameter_file_round_trips(tmp_path: Path) -> None:
@@ -139,20 +123,6 @@ def test_rendered_parameter_file_round_trips(tmp_path: Path) -> None:
     assert opts.world.real_time_factor == 0.0
     assert opts.vehicle.variant == 'full' and opts.world.publish_clock is True
     assert list(SIM_NODE_OPTION_NAMES) == [k for k in values if k in SIM_NODE_OPTION_NAMES]
-
-
-def test_rendered_world_file_round_trips(tmp_path: Path) -> None:
-    path = tmp_path / 'world.yaml'
-    path.write_text(render_world_file(options={'lockstep': True,
-                                               'vehicles': ('mw1=a.yaml', 'mw2=b.yaml')}),
-                    encoding='utf-8')
-    values = load_parameter_file(path, '/world')
-    assert values['lockstep'] is True and values['vehicles'] == ['mw1=a.yaml', 'mw2=b.yaml']
-    assert WorldOptions.from_mapping({k: v for k, v in values.items()
-                                      if k != 'vehicles'}).lockstep
-    empty = tmp_path / 'empty.yaml'
-    empty.write_text(render_world_file(), encoding='utf-8')  # no vehicles: a comment only
-    assert 'vehicles' not in load_parameter_file(empty, '/world')
 
 
 def test_interfaces_doc_table_is_up_to_date() -> None:

@@ -16,7 +16,7 @@
 * :mod:`.options`: :class:`Option` and :class:`Options`, the declaration of an option as a
   dataclass field (the vehicle parameters, :class:`monowheel_sim.model.MonowheelParams`,
   work the same way with their own ``ParamSpec``).
-* The declarations: :mod:`.world` (time, pacing, lockstep; the fleet), :mod:`.vehicle` (a
+* The declarations: :mod:`.world` (time, /clock, pacing), :mod:`.vehicle` (a
   simulated vehicle's streams, frames and initial state; ``sim_node`` = world + vehicle),
   :mod:`.controller`, :mod:`.teleop`.
 * :mod:`.files` and :mod:`.rcl_yaml`: ROS 2 parameter files read exactly as rcl reads them,
@@ -30,7 +30,6 @@ from .files import (
     DEFAULT_SECTION,
     SIM_NODE_OPTIONS,
     VEHICLE_SECTION,
-    WORLD_SECTION,
     ParameterFileError,
     ParameterStore,
     load_parameter_file,
@@ -39,14 +38,13 @@ from .files import (
     parameters_for_node,
     read_parameter_files,
     render_parameter_file,
-    render_world_file,
     section_matches,
     vehicle_from_values,
     yaml_scalar,
 )
 from .options import Option, Options, option
 from .vehicle import SIM_NODE_OPTION_NAMES, SimNodeOptions, VehicleOptions, check_sim_node
-from .world import FleetOptions, WorldOptions
+from .world import WorldOptions
 
 __all__ = [
     'DEFAULT_NODE',
@@ -54,8 +52,6 @@ __all__ = [
     'SIM_NODE_OPTIONS',
     'SIM_NODE_OPTION_NAMES',
     'VEHICLE_SECTION',
-    'WORLD_SECTION',
-    'FleetOptions',
     'Option',
     'Options',
     'ParameterFileError',
@@ -71,7 +67,6 @@ __all__ = [
     'parameters_for_node',
     'read_parameter_files',
     'render_parameter_file',
-    'render_world_file',
     'section_matches',
     'vehicle_from_values',
     'yaml_scalar',

@@ -63,12 +63,11 @@ class ControllerOptions(Options):
     KIND: ClassVar[str] = 'controller'
 
     control_rate_hz: float = _double(
-        100.0, 'Hz', 'control updates (one cmd_couples command) per second of sim time, '
+        100.0, 'Hz', 'control updates (cmd_torque + cmd_brake) per second of sim time, '
         'clocked by the joint_states stamps', 0.0, 10_000.0, low_open=True)
     use_stamped_cmd_vel: bool = option(
-        'bool', False, '-', 'subscribe cmd_vel as geometry_msgs/TwistStamped instead of Twist '
-        '(in lockstep: a set-point stamped t applies from the state at t on, and the update '
-        'of a state waits for a set-point stamped at or after it)', read_only=True)
+        'bool', False, '-', 'subscribe cmd_vel as geometry_msgs/TwistStamped instead of Twist',
+        read_only=True)
     cmd_timeout: float = _double(
         3.0, 's', 'time without a cmd_vel, in both sim time and wall time, after which the '
         'set-point goes to 0 (a smooth stop at max_deceleration); 0 disables', 0.0, 3600.0)
@@ -122,23 +121,18 @@ class ControllerOptions(Options):
         'it taking effect; beyond it the controller holds its last couple computed from a '
         'fresh state, and beyond it for 0.2 s of sim time or beyond 3 times it (the sim '
         'outpaces the controller) it coasts with zero couples until the delay is back within '
-        'it; 0 disables (not measured in lockstep, where it is 0 by construction)', 0.0, 10.0)
+        'it; 0 disables', 0.0, 10.0)
     follow_vehicle: bool = option(
         'bool', True, '-', 'use the vehicle parameters of the node vehicle_source (read at '
         'start-up, followed through /parameter_events) instead of this node\'s own, which '
         'serve until they are confirmed')
     vehicle_source: str = option(
-        'string', 'sim_node', '-', 'node whose vehicle parameters follow_vehicle follows, and '
-        'with which lockstep registers: a node name, relative to this node\'s namespace unless '
-        'it starts with /')
+        'string', 'sim_node', '-', 'node whose vehicle parameters follow_vehicle follows: a node '
+        'name, relative to this node\'s namespace unless it starts with /')
     reset_speed_jump: float = _double(
         3.0, 'm/s', 'a speed change between two state samples larger than this (or time going '
         'back) is a sim reset or restart: the controller restarts from the measured state',
         0.0, 1000.0, low_open=True)
-    lockstep: bool = option(
-        'bool', False, '-', 'register with vehicle_source\'s lockstep (its world then waits '
-        'for this controller\'s command at every step) and answer every state with a '
-        'cmd_couples command stamped like it', read_only=True)
 
     def check_rules(self) -> None:
         """Check the supervisor's margin and tilt against its limit, and the node name."""

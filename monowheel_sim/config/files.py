@@ -47,12 +47,12 @@ from .rcl_yaml import (
     section_matches,
 )
 from .vehicle import SIM_NODE_OPTION_NAMES, VehicleOptions
-from .world import FleetOptions, WorldOptions
+from .world import WorldOptions
 
 __all__ = ['DEFAULT_NODE', 'DEFAULT_SECTION', 'SIM_NODE_OPTIONS', 'VEHICLE_SECTION',
-           'WORLD_SECTION', 'ParameterFileError', 'ParameterStore', 'load_parameter_file',
+           'ParameterFileError', 'ParameterStore', 'load_parameter_file',
            'load_vehicle', 'node_fqn', 'parameters_for_node', 'read_parameter_files',
-           'render_parameter_file', 'render_world_file', 'section_matches',
+           'render_parameter_file', 'section_matches',
            'vehicle_from_values', 'yaml_scalar']
 
 #: The simulation node's fully qualified name in the root namespace.
@@ -61,8 +61,6 @@ DEFAULT_NODE = '/sim_node'
 DEFAULT_SECTION = '/**/sim_node'
 #: The section of the generated files' vehicle: every node given the file, in any namespace.
 VEHICLE_SECTION = '/**'
-#: The section of the generated world file: world_node in any namespace.
-WORLD_SECTION = '/**/world'
 #: ``sim_node``'s own options: the world's, then its vehicle's.
 SIM_NODE_OPTIONS: tuple[Option, ...] = WorldOptions.declarations() + VehicleOptions.declarations()
 
@@ -201,9 +199,7 @@ def render_parameter_file(params: MonowheelParams | None = None,
     own parameters follow in the section ``node_name``, by default ``/**/sim_node`` (sim_node
     in any namespace), with the values in ``options`` (others at their defaults,
     :data:`SIM_NODE_OPTIONS`). The same name for both sections gives one section
-    (``sim_node``: the root namespace only, the layout of earlier releases). A vehicle of a
-    ``world_node`` fleet reads the same file (its node is ``sim_node`` in its namespace) and
-    ignores the world's options in it.
+    (``sim_node``: the root namespace only, the layout of earlier releases).
     """
     p = params if params is not None else MonowheelParams()
     lines = [
@@ -232,7 +228,7 @@ def render_parameter_file(params: MonowheelParams | None = None,
         if node_name != vehicle_section:
             node += [f'{node_name}:', '  ros__parameters:']
         node.append('    # The world\'s options (monowheel_sim/config/world.py); "read-only" ones')
-        node.append('    # can only be set at start-up. In a world_node fleet the world has them.')
+        node.append('    # can only be set at start-up.')
         node += _option_lines(WorldOptions.declarations(), values)
         node.append('    # The vehicle\'s own options (monowheel_sim/config/vehicle.py).')
         node += _option_lines(VehicleOptions.declarations(), values)
@@ -240,39 +236,4 @@ def render_parameter_file(params: MonowheelParams | None = None,
         lines += node + vehicle  # the node's section first, /** last (see above)
     else:
         lines += vehicle + node
-    return '\n'.join(lines) + '\n'
-
-
-def render_world_file(node_name: str = WORLD_SECTION,
-                      options: Mapping[str, Any] | None = None) -> str:
-    """Render a commented ROS 2 parameter file for ``world_node`` (the format of config/).
-
-    The world's options (``options``, others at their defaults) in the section ``node_name``;
-    the start-up fleet (``vehicles``) as a comment when it is empty (rcl cannot type an empty
-    list).
-    """
-    values = dict(options or {})
-    known = set(WorldOptions.names()) | set(FleetOptions.names())
-    unknown = sorted(set(values) - known)
-    if unknown:
-        msg = f'{unknown[0]}: unknown world parameter'
-        raise ParameterError(msg)
-    lines = [
-        '# world_node parameters (ROS 2 parameter file): the world of a fleet of vehicles.',
-        '# Generated from monowheel_sim/config/world.py by',
-        '#   python -m monowheel_sim.tools.generate',
-        '# Each vehicle is a node sim_node in its namespace with a parameter file of its own',
-        '# (config/monowheel.yaml is one: its world options are ignored there).',
-        f'{node_name}:',
-        '  ros__parameters:',
-        *_option_lines(WorldOptions.declarations(), values),
-    ]
-    fleet = FleetOptions.from_mapping({k: v for k, v in values.items()
-                                       if k in FleetOptions.names()})
-    declared = FleetOptions.declaration('vehicles')
-    if fleet.vehicles:
-        lines += _option_lines((declared,), {'vehicles': fleet.vehicles})
-    else:
-        lines.append(f'    # vehicles: ["mw1=vehicle_a.yaml", "mw2=vehicle_b.yaml"]  '
-                     f'# [-] {declared.description} (read-only)')
     return '\n'.join(lines) + '\n'

@@ -68,8 +68,9 @@ class VehicleOptions(Options):
     KIND: ClassVar[str] = 'vehicle'
 
     variant: str = option(
-        'string', 'full', '-', 'model variant: full (complete model) or paper (Deliu & Deliu '
-        '2009 as printed, corrected)', choices=VARIANTS, read_only=True)
+        'string', 'full', '-', 'model variant: full (the complete model), paper (the Lagrangian '
+        'of the paper\'s energies, eqs. 14 and 17) or printed (eqs. 20 and 21 as printed, '
+        'errors included)', choices=VARIANTS, read_only=True)
     publish_rate_hz: float = _rate(
         100.0, 'state topics per second of sim time (joint_states, odom, wheel_pose, '
         'contact_wrench); rounded to whole physics steps')

@@ -73,15 +73,14 @@ class NodeParameters:
     ``ignored`` names may appear in the node's parameter file (e.g. the simulation node's
     options in a shared ``/**`` section) and are dropped instead of being refused; a name that
     is also one of the node's own (``cmd_timeout`` of both nodes) is the node's, never dropped.
-    ``vehicle`` false leaves the vehicle parameters out (the world of a fleet has none).
     """
 
     def __init__(self, node_name: str, options: Iterable[Option],
-                 ignored: Iterable[str] = (), *, vehicle: bool = True) -> None:
+                 ignored: Iterable[str] = ()) -> None:
         """Collect the declarations of ``node_name``'s parameters."""
         self.node_name = node_name
         self.options = tuple(options)
-        vehicle_specs = PARAMETER_SPECS if vehicle else ()
+        vehicle_specs = PARAMETER_SPECS
         self.specs: dict[str, ParamSpec | Option] = {
             **{s.name: s for s in vehicle_specs}, **{o.name: o for o in self.options}}
         self.known_names = frozenset(self.specs)

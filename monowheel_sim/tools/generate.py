@@ -15,7 +15,7 @@
 
 ``python -m monowheel_sim.tools.generate`` rewrites ``config/monowheel.yaml`` and the parameter
 table in ``docs/model.md`` from :data:`monowheel_sim.model.params.PARAMETER_SPECS`;
-``config/world.yaml`` and the world and vehicle option tables in ``docs/ros_interfaces.md``
+the world and vehicle option tables in ``docs/ros_interfaces.md``
 from :class:`~monowheel_sim.config.WorldOptions` and
 :class:`~monowheel_sim.config.VehicleOptions`; ``config/controller.yaml`` and the controller and
 teleop tables in ``docs/control.md`` from
@@ -32,12 +32,10 @@ from pathlib import Path
 import sys
 
 from ..config import (
-    FleetOptions,
     Option,
     VehicleOptions,
     WorldOptions,
     render_parameter_file,
-    render_world_file,
 )
 from ..config.controller import CONTROLLER_OPTIONS, render_controller_file
 from ..config.description import render_urdf
@@ -51,7 +49,6 @@ BEGIN = '<!-- BEGIN PARAMETER TABLE (generated: python -m monowheel_sim.tools.ge
 END = '<!-- END PARAMETER TABLE -->'
 INTERFACES_DOC = ROOT / 'docs' / 'ros_interfaces.md'
 CONTROLLER_CONFIG = ROOT / 'config' / 'controller.yaml'
-WORLD_CONFIG = ROOT / 'config' / 'world.yaml'
 CONTROL_DOC = ROOT / 'docs' / 'control.md'
 URDF = ROOT / 'urdf' / 'monowheel.urdf'
 
@@ -112,7 +109,6 @@ def interfaces_tables() -> dict[str, str]:
     """Return the generated tables of docs/ros_interfaces.md, by name."""
     return {
         'WORLD PARAMETER TABLE': node_parameter_table(WorldOptions.declarations()),
-        'FLEET PARAMETER TABLE': node_parameter_table(FleetOptions.declarations()),
         'VEHICLE PARAMETER TABLE': node_parameter_table(VehicleOptions.declarations()),
     }
 
@@ -126,7 +122,7 @@ def control_tables() -> dict[str, str]:
 
 
 def render_interfaces_doc(text: str) -> str:
-    """Return ``text`` with the world, fleet and vehicle option tables between their markers."""
+    """Return ``text`` with the world and vehicle option tables between their markers."""
     return render_tables(INTERFACES_DOC, text, interfaces_tables())
 
 
@@ -145,7 +141,6 @@ def main(argv: list[str] | None = None) -> int:
         MODEL_DOC.read_text(encoding='utf-8')), INTERFACES_DOC: render_interfaces_doc(
         INTERFACES_DOC.read_text(encoding='utf-8')),
         CONTROLLER_CONFIG: render_controller_file(node_name='/**/controller_node'),
-        WORLD_CONFIG: render_world_file(),
         CONTROL_DOC: render_control_doc(CONTROL_DOC.read_text(encoding='utf-8')),
         URDF: render_urdf()}
     stale = [path for path, text in wanted.items()
