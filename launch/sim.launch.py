@@ -31,7 +31,8 @@ Arguments (``ros2 launch monowheel_sim sim.launch.py --show-args`` lists them):
   and the launch with it; run it with ``ros2 run monowheel_sim teleop_node`` in a terminal of
   its own instead.
 * ``record`` (default false): ``ros2 bag record`` every topic into ``bag_path``.
-* ``description`` (default true): robot_state_publisher with ``urdf/monowheel.urdf``.
+* ``description`` (default true): robot_state_publisher with the URDF of the vehicle file
+  ``vehicle`` (rendered at launch time: the simulated vehicle's masses, inertias and radii).
 * ``rviz`` (default false): RViz with ``rviz/monowheel.rviz``.
 
 robot_state_publisher, RViz and ``ros2 bag`` come from other packages: each starts only where the
@@ -74,6 +75,9 @@ from launch.events.process import ProcessExited
 from launch.substitutions import LaunchConfiguration, PythonExpression
 from launch_ros.actions import Node, PushRosNamespace, SetRemap
 
+from monowheel_sim.config import load_vehicle
+from monowheel_sim.config.description import render_urdf
+from monowheel_sim.model import ParameterError
 from monowheel_sim.ros_environment import apply_checked_environment
 
 PACKAGE = 'monowheel_sim'
@@ -88,7 +92,7 @@ ARGUMENTS = (
     ('teleop', 'false', 'start teleop_node (needs a terminal)'),
     ('record', 'false', 'record every topic with ros2 bag record'),
     ('bag_path', 'monowheel_bag', 'output folder of ros2 bag record (must not exist)'),
-    ('description', 'true', 'start robot_state_publisher with urdf/monowheel.urdf'),
+    ('description', 'true', 'start robot_state_publisher with the URDF of the vehicle file'),
     ('rviz', 'false', 'start RViz with rviz/monowheel.rviz'),
 )
 
@@ -126,6 +130,23 @@ def ros2_bag_unavailable() -> str | None:
     except (PackageNotFoundError, ValueError):
         return "package 'ros2bag' not found in the ament index (AMENT_PREFIX_PATH)"
     return None
+
+
+def vehicle_urdf(context: LaunchContext) -> str:
+    """Return the URDF of the vehicle file ``vehicle``, read as sim_node in ``namespace`` reads it.
+
+    The masses, inertias and radii are the simulated vehicle's (rcl's rules, the same sections),
+    so RViz shows the vehicle that is simulated. A file that gives sim_node no valid vehicle
+    ends the launch with one line (sim_node would refuse it too).
+    """
+    path = LaunchConfiguration('vehicle').perform(context)
+    namespace = LaunchConfiguration('namespace').perform(context).strip('/')
+    node = '/' + '/'.join(part for part in (namespace, 'sim_node') if part)
+    try:
+        params = load_vehicle(path, node)
+    except ParameterError as exc:  # its message names the file and the parameter
+        raise RuntimeError(str(exc)) from None
+    return render_urdf(params, source=path)
 
 
 def check_arguments(context: LaunchContext) -> None:
@@ -187,7 +208,6 @@ def generate_launch_description() -> LaunchDescription:
     cfg = {name: LaunchConfiguration(name) for name, _, _ in ARGUMENTS}
     sim_time = {'use_sim_time': cfg['use_sim_time']}
     namespaced = PythonExpression(["'", cfg['namespace'], "' != ''"])
-    urdf = (share / 'urdf' / 'monowheel.urdf').read_text(encoding='utf-8')
 
     def optional(argument: str, what: str, start: Action, why: str | None) -> Action:
         """``start`` (``what``, on ``argument``:=true), or if it cannot run, a line saying why."""
@@ -196,11 +216,15 @@ def generate_launch_description() -> LaunchDescription:
         return LogInfo(msg=f'{argument}:=true, but {what} is not started: {why}',
                        condition=IfCondition(cfg[argument]))
 
-    state_publisher = Node(
-        package='robot_state_publisher', executable='robot_state_publisher',
-        name='robot_state_publisher', output='screen',
-        parameters=[{'robot_description': urdf}, sim_time],
-        condition=IfCondition(cfg['description']), on_exit=end_launch)
+    def state_publisher_of_the_vehicle(context: LaunchContext) -> list[Action]:
+        """robot_state_publisher with the URDF of the vehicle in ``vehicle`` (at launch time)."""
+        return [Node(
+            package='robot_state_publisher', executable='robot_state_publisher',
+            name='robot_state_publisher', output='screen',
+            parameters=[{'robot_description': vehicle_urdf(context)}, sim_time],
+            condition=IfCondition(cfg['description']), on_exit=end_launch)]
+
+    state_publisher = OpaqueFunction(function=state_publisher_of_the_vehicle)
     rviz = Node(
         package='rviz2', executable='rviz2', name='rviz2', output='screen',
         arguments=['-d', str(share / 'rviz' / 'monowheel.rviz')], parameters=[sim_time],

@@ -44,10 +44,21 @@ from unittest import mock
 import uuid
 
 from ament_helpers import share_file
-from ament_index_python.packages import PackageNotFoundError, get_package_prefix
+from ament_index_python.packages import (
+    PackageNotFoundError,
+    get_package_prefix,
+    get_package_share_directory,
+)
 import pytest
 from ros_helpers import TIMEOUT, Probe, domain_id_for, ros_env, wait_until
 import yaml
+
+# What the launch file imports of this package, imported here first: the recorded runs patch
+# sys.modules, and a module first imported inside a patch is dropped after it (numpy refuses
+# a second import into one process).
+import monowheel_sim.config
+import monowheel_sim.config.description
+import monowheel_sim.ros_environment  # noqa: F401
 
 ROOT = Path(__file__).resolve().parents[1]
 LAUNCH_FILE = ROOT / 'launch' / 'sim.launch.py'
@@ -247,12 +258,31 @@ def only_prefixes(monkeypatch: pytest.MonkeyPatch, *prefixes: Path) -> None:
     monkeypatch.setenv('AMENT_PREFIX_PATH', os.pathsep.join([*map(str, prefixes), own]))
 
 
-def build_recorded() -> list[Recorded]:
+#: OpaqueFunctions of the launch file that build actions at launch time from the arguments
+#: (and do nothing else): run with the default arguments when the file's decisions are recorded.
+BUILDERS = ('state_publisher_of_the_vehicle',)
+
+
+def expanded(entities: list[Recorded], configurations: dict[str, str] | None = None
+             ) -> list[Recorded]:
+    """``entities`` plus what the launch-time builders among them return (default arguments)."""
+    share = Path(get_package_share_directory(PACKAGE))
+    context = Context({'vehicle': str(share / 'config' / 'monowheel.yaml'), 'namespace': '',
+                       **(configurations or {})})
+    more: list[Recorded] = []
+    for e in by_kind(entities, 'OpaqueFunction'):
+        function = e.kwargs.get('function')
+        if getattr(function, '__name__', '') in BUILDERS:
+            more += recorded_entities(function(context))
+    return entities + more
+
+
+def build_recorded(configurations: dict[str, str] | None = None) -> list[Recorded]:
     """Run generate_launch_description() with launch recorded; every entity it built."""
     with mock.patch.dict(sys.modules, recorder_modules()):
         namespace = runpy.run_path(str(LAUNCH_FILE))
         description = namespace['generate_launch_description']()
-    return list(recorded_entities(description))
+        return expanded(list(recorded_entities(description)), configurations)
 
 
 @pytest.fixture
@@ -341,7 +371,8 @@ def test_every_process_ends_the_launch_when_it_exits(tmp_path, monkeypatch, own_
     monkeypatch.setenv('PATH', f'{fake_ros2(tmp_path / "bin")}{os.pathsep}{os.environ["PATH"]}')
     with mock.patch.dict(sys.modules, recorder_modules()):
         namespace = runpy.run_path(str(LAUNCH_FILE))
-        entities = list(recorded_entities(namespace['generate_launch_description']()))
+        entities = expanded(list(recorded_entities(
+            namespace['generate_launch_description']())))
     processes = by_kind(entities, 'Node') + by_kind(entities, 'ExecuteProcess')
     assert len(processes) == 6, processes  # 3 of this package, state publisher, RViz, record
     for process in processes:
@@ -675,3 +706,32 @@ def test_launch_starts_an_installed_state_publisher_skips_a_missing_rviz_and_end
     (tmp_path / 'state_publisher_argv.json.exit').touch()  # the state publisher ends (status 0)
     assert launch.wait() == 0, launch.output
     assert launch.leftovers() == []
+
+
+def test_the_robot_description_is_the_vehicle_file_s(tmp_path, monkeypatch, own_prefix):
+    # The URDF robot_state_publisher gets is rendered from the vehicle file, read as sim_node
+    # in the launch's namespace reads it: a bigger wheel in /mw1's section shows in RViz.
+    from monowheel_sim.config import load_vehicle, render_parameter_file
+    from monowheel_sim.config.description import render_urdf
+    from monowheel_sim.model import MonowheelParams
+
+    only_prefixes(monkeypatch, fake_package(tmp_path, 'robot_state_publisher',
+                                            'robot_state_publisher'))
+    big = MonowheelParams(wheel_radius=0.9)
+    path = tmp_path / 'mine.yaml'
+    path.write_text(render_parameter_file(big, vehicle_section='/mw1/sim_node',
+                                          node_name='/mw1/sim_node'), encoding='utf-8')
+
+    def description(namespace):
+        entities = build_recorded({'vehicle': str(path), 'namespace': namespace})
+        (node,) = [n for n in by_kind(entities, 'Node')
+                   if n.kwargs.get('package') == 'robot_state_publisher']
+        return node.kwargs['parameters'][0]['robot_description']
+
+    urdf = description('mw1')
+    assert urdf == render_urdf(load_vehicle(path, '/mw1/sim_node'), source=str(path))
+    assert '<cylinder radius="0.9"' in urdf and str(path) in urdf
+    assert urdf != (ROOT / 'urdf' / 'monowheel.urdf').read_text(encoding='utf-8')
+    with pytest.raises(RuntimeError, match=r'mine\.yaml') as err:
+        description('other')  # the file gives /other/sim_node nothing
+    assert '\n' not in str(err.value)

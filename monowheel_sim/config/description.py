@@ -106,17 +106,28 @@ def _joint(name: str, child: str) -> list[str]:
     ]
 
 
-def render_urdf(params: MonowheelParams | None = None, *, name: str = 'monowheel') -> str:
-    """Return the URDF text of the vehicle ``params`` (default: the default vehicle)."""
+def render_urdf(params: MonowheelParams | None = None, *, name: str = 'monowheel',
+                source: str | None = None) -> str:
+    """Return the URDF text of the vehicle ``params`` (default: the default vehicle).
+
+    ``source`` names where the parameters came from (a vehicle file) in the header comment;
+    without it the comment is that of the generated ``urdf/monowheel.urdf``.
+    """
     p = MonowheelParams() if params is None else params
+    if source is None:
+        origin = ['<!-- Generated from monowheel_sim/model/params.py (the default vehicle) by',
+                  '     python -m monowheel_sim.tools.generate; do not edit by hand.']
+    else:
+        # '--' may not appear inside an XML comment.
+        origin = [f'<!-- Generated from the vehicle file {source.replace("--", "- -")}',
+                  '     by monowheel_sim.config.description.render_urdf.']
     R = p.wheel_radius
     rho1, alpha = p.body_cog_distance, p.body_cog_angle
     g1 = (rho1 * math.cos(alpha), 0.0, -rho1 * math.sin(alpha))
     arm_pitch = -math.atan2(g1[2], g1[0])  # rotation about y taking +x onto O -> G1
     lines = [
         '<?xml version="1.0"?>',
-        '<!-- Generated from monowheel_sim/model/params.py (the default vehicle) by',
-        '     python -m monowheel_sim.tools.generate; do not edit by hand.',
+        *origin,
         '     Joints, frames and signs: monowheel_sim/config/description.py,',
         '     docs/ros_interfaces.md. -->',
         f'<robot name={quoteattr(name)}>',
