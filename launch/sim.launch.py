@@ -155,6 +155,8 @@ def check_arguments(context: LaunchContext) -> None:
     Found later, while the nodes are being started, the same mistake would raise inside launch
     and leave the nodes started before it running (launch's shutdown misses a process still
     being spawned); launch_ros would start a node without a parameter file that is missing.
+    With ``description`` on, the vehicle file is read here too (:func:`vehicle_urdf`), before
+    the robot description is built from it.
     """
     for name in FILE_ARGUMENTS:
         path = LaunchConfiguration(name).perform(context)
@@ -167,6 +169,8 @@ def check_arguments(context: LaunchContext) -> None:
         if value.strip().lower() not in valid:
             msg = f'{name}:={value!r} must be true or false'
             raise RuntimeError(msg)
+    if LaunchConfiguration('description').perform(context).strip().lower() in ('true', '1'):
+        vehicle_urdf(context)  # a file that gives sim_node no vehicle ends the launch here
 
 
 def loopback_only(context: LaunchContext) -> None:

@@ -405,12 +405,14 @@ def test_end_launch_fails_the_launch_on_a_non_zero_status():
 
 
 GOOD_ARGUMENTS = {'teleop': 'false', 'record': 'False', 'description': 'true', 'rviz': '1',
-                  'use_sim_time': 'TRUE'}
+                  'use_sim_time': 'TRUE', 'namespace': ''}
 
 
 def test_a_missing_parameter_file_stops_the_launch_before_anything_starts(tmp_path):
+    from monowheel_sim.config import render_parameter_file
+
     existing = tmp_path / 'vehicle.yaml'
-    existing.write_text('{}\n', encoding='utf-8')
+    existing.write_text(render_parameter_file(), encoding='utf-8')
     good = {'vehicle': str(existing), 'controller': str(existing), **GOOD_ARGUMENTS}
     with mock.patch.dict(sys.modules, recorder_modules()):
         namespace = runpy.run_path(str(LAUNCH_FILE))
@@ -656,6 +658,18 @@ def test_launch_ends_with_sim_node_s_failure_and_leaves_nothing_running(tmp_path
 
 
 @needs_launch
+def test_launch_with_the_description_refuses_a_bad_vehicle_before_starting_anything(
+        tmp_path, launches):
+    vehicle = edited_vehicle(tmp_path, 'bad.yaml', 'wheel_radius', '-1.0')
+    launch = Launch(tmp_path, f'vehicle:={vehicle}')  # description:=true, the default
+    launches.append(launch)
+    assert launch.wait() == 1, launch.output
+    assert 'wheel_radius: must be >= 0.001 m, got -1.0' in launch.output, launch.output
+    assert 'process started' not in launch.output, launch.output
+    assert launch.leftovers() == []
+
+
+@needs_launch
 def test_launch_refuses_a_missing_vehicle_file_before_starting_anything(tmp_path, launches):
     launch = Launch(tmp_path, 'vehicle:=no_such_vehicle.yaml')
     launches.append(launch)
@@ -735,3 +749,12 @@ def test_the_robot_description_is_the_vehicle_file_s(tmp_path, monkeypatch, own_
     with pytest.raises(RuntimeError, match=r'mine\.yaml') as err:
         description('other')  # the file gives /other/sim_node nothing
     assert '\n' not in str(err.value)
+    # The check before anything starts reads it too, so the launch ends before any node.
+    with mock.patch.dict(sys.modules, recorder_modules()):
+        check = runpy.run_path(str(LAUNCH_FILE))['check_arguments']
+        arguments = {'vehicle': str(path), 'controller': str(path), 'teleop': 'false',
+                     'record': 'false', 'rviz': 'false', 'use_sim_time': 'true'}
+        check(Context({**arguments, 'description': 'false', 'namespace': 'other'}))
+        with pytest.raises(RuntimeError, match=r'no section for node /other/sim_node'):
+            check(Context({**arguments, 'description': 'true', 'namespace': 'other'}))
+        check(Context({**arguments, 'description': 'true', 'namespace': 'mw1'}))
