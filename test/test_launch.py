@@ -712,8 +712,15 @@ def test_launch_starts_an_installed_state_publisher_skips_a_missing_rviz_and_end
         if arg == '--params-file':
             for section in yaml.safe_load(Path(argv[i + 1]).read_text()).values():
                 params.update(section['ros__parameters'])
-    urdf = (ROOT / 'urdf' / 'monowheel.urdf').read_text(encoding='utf-8')
+    from monowheel_sim.config import load_vehicle
+    from monowheel_sim.config.description import render_urdf
+
+    # The default vehicle file's URDF: urdf/monowheel.urdf but for the comment naming the file.
+    vehicle = Path(get_package_share_directory(PACKAGE)) / 'config' / 'monowheel.yaml'
+    urdf = render_urdf(load_vehicle(vehicle), source=str(vehicle))
     assert params.get('robot_description') == urdf
+    body = (ROOT / 'urdf' / 'monowheel.urdf').read_text(encoding='utf-8').split('-->', 1)[1]
+    assert urdf.split('-->', 1)[1] == body
     assert params.get('use_sim_time') is True
     for name in ('sim_node-1', 'controller_node-2'):  # launch's own line for each process
         launch.wait_for_output(f'[{name}]: process started with pid')
