@@ -58,21 +58,10 @@ import threading
 import time
 from typing import Any
 
+from machine_load import cpu_times, machine
+
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
-
-
-def _cpu_times() -> list[int]:
-    """Machine-wide CPU times (user, nice, system, idle, iowait, irq, softirq, steal) [ticks]."""
-    return [int(v) for v in Path('/proc/stat').read_text().split('\n', 1)[0].split()[1:9]]
-
-
-def _machine(before: list[int], after: list[int]) -> str:
-    d = [b - a for a, b in zip(before, after, strict=True)]
-    total = sum(d) or 1
-    busy = total - d[3] - d[4] - d[7]
-    return (f'machine: {100 * busy / total:.0f} % busy (of {os.cpu_count()} CPUs), load '
-            f'average {" ".join(f"{v:.2f}" for v in os.getloadavg())}')
 
 
 class Streams:
@@ -273,7 +262,7 @@ def main(argv: list[str] | None = None) -> int:
                   f'{1e3 * max(polls):.2f} ms max')
             streams.start()
             streams.watch_acks.set()
-            cpu0 = _cpu_times()
+            cpu0 = cpu_times()
             closes, metas, exits, taken = [], [], [], []
             for trial in range(args.trials):
                 sig = signal.SIGINT if trial % 2 == 0 else signal.SIGTERM
@@ -315,9 +304,9 @@ def main(argv: list[str] | None = None) -> int:
             if taken:
                 print(f"  recorder's own figure:   {_stats(closes)}; messages taken at the "
                       f'close: median {statistics.median(taken):.0f}, max {max(taken)}')
-            print(f'  {_machine(cpu0, _cpu_times())}')
+            print(f'  {machine(cpu0, cpu_times())}')
             streams.watch_acks.clear()
-            cpu0 = _cpu_times()
+            cpu0 = cpu_times()
             losses: list[float] = []
             sim_gaps: list[float] = []
             empty = 0
@@ -366,7 +355,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f'  last joint_states sent before the kill: {_stats(sim_gaps)}')
             print(f'  kill -9 loss:            {_stats(losses)} (flush '
                   f'period {args.flush_period:g} s){note}')
-            print(f'  {_machine(cpu0, _cpu_times())}')
+            print(f'  {machine(cpu0, cpu_times())}')
             streams.stop()
             sim.send_signal(signal.SIGINT)
             try:

@@ -57,6 +57,8 @@ import threading
 import time
 from typing import Any
 
+from machine_load import cpu_times, machine
+
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
@@ -64,21 +66,6 @@ sys.path.insert(0, str(ROOT))
 def _cpu_seconds(pid: int) -> float:
     fields = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
     return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
-
-
-def _cpu_times() -> list[int]:
-    """Machine-wide CPU times (user, nice, system, idle, iowait, irq, softirq, steal) [ticks]."""
-    return [int(v) for v in Path('/proc/stat').read_text().split('\n', 1)[0].split()[1:9]]
-
-
-def _machine(before: list[int], after: list[int]) -> str:
-    """Busy and steal shares of the machine between two :func:`_cpu_times` [% of all CPUs]."""
-    d = [b - a for a, b in zip(before, after, strict=True)]
-    total = sum(d) or 1
-    busy = total - d[3] - d[4] - d[7]
-    return (f'machine: {100 * busy / total:.0f} % busy, {100 * d[7] / total:.0f} % stolen by '
-            f'the hypervisor (of {os.cpu_count()} CPUs), load average '
-            f'{" ".join(f"{v:.2f}" for v in os.getloadavg())}')
 
 
 def _percentile(values: list[float], q: float) -> float:
@@ -191,7 +178,7 @@ def main(argv: list[str] | None = None) -> int:
     with lock:
         joints.clear()
         diags.clear()
-    cpu0, wall0, machine0 = _cpu_seconds(node.pid), time.monotonic(), _cpu_times()
+    cpu0, wall0, machine0 = _cpu_seconds(node.pid), time.monotonic(), cpu_times()
     latencies = []
     sign = 1.0
     rng = random.Random(1)
@@ -210,7 +197,7 @@ def main(argv: list[str] | None = None) -> int:
                 break
             time.sleep(0.0005)
         time.sleep(rng.uniform(0.1, 0.3))
-    cpu1, wall1, machine1 = _cpu_seconds(node.pid), time.monotonic(), _cpu_times()
+    cpu1, wall1, machine1 = _cpu_seconds(node.pid), time.monotonic(), cpu_times()
     with lock:
         rt_joints = list(joints)
         rt_diags = list(diags)
@@ -241,7 +228,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f'load average at the start: {" ".join(f"{v:.2f}" for v in load0)}')
     print(f'CPU of sim_node: {cpu / sim_s:.4f} s per sim s, '
           f'{100 * cpu / (wall1 - wall0):.1f} % of one core')
-    print(_machine(machine0, machine1))
+    print(machine(machine0, machine1))
     if latencies:
         print(f'command-to-state latency ({len(latencies)} commands): '
               f'p50 {_percentile(latencies, 50) * 1e3:.2f} ms, '
@@ -263,7 +250,7 @@ def main(argv: list[str] | None = None) -> int:
         with lock:
             t_first, s_first, _ = joints[-1]
             n_first = len(joints)
-        cpu0, probe0, machine0 = _cpu_seconds(node.pid), _cpu_seconds(os.getpid()), _cpu_times()
+        cpu0, probe0, machine0 = _cpu_seconds(node.pid), _cpu_seconds(os.getpid()), cpu_times()
         target = s_first + int(args.fast_duration * 1e9)
         while True:
             with lock:
@@ -272,7 +259,7 @@ def main(argv: list[str] | None = None) -> int:
             if s_last >= target:
                 break
             time.sleep(0.01)
-        cpu1, probe1, machine1 = _cpu_seconds(node.pid), _cpu_seconds(os.getpid()), _cpu_times()
+        cpu1, probe1, machine1 = _cpu_seconds(node.pid), _cpu_seconds(os.getpid()), cpu_times()
         node.terminate()
         node.wait(30)
         spinner.stop()
@@ -288,7 +275,7 @@ def main(argv: list[str] | None = None) -> int:
               f'({100 * node_cpu / wall:.0f} % of one core; sim s per CPU s of the node: '
               f'{sim_s / node_cpu:.1f}), this process {100 * (probe1 - probe0) / wall:.0f} % '
               'of one core')
-        print(_machine(machine0, machine1))
+        print(machine(machine0, machine1))
     # ------------------------------------- as fast as possible, no state subscriber at all
     # The node skips topics nobody subscribes to, so this is its stepping speed with only the
     # 1 Hz diagnostics published: the factor read from its own diagnostics (sim time over
@@ -304,11 +291,11 @@ def main(argv: list[str] | None = None) -> int:
         if len(reports) >= 2 and cpu0 is None:
             cpu0, sim0, wall0 = _cpu_seconds(node.pid), float(reports[-1]['sim_time']), \
                 time.monotonic()
-            machine0 = _cpu_times()
+            machine0 = cpu_times()
         if cpu0 is not None and float(reports[-1]['sim_time']) - sim0 >= args.fast_duration:
             break
         time.sleep(0.05)
-    cpu1, wall1, machine1 = _cpu_seconds(node.pid), time.monotonic(), _cpu_times()
+    cpu1, wall1, machine1 = _cpu_seconds(node.pid), time.monotonic(), cpu_times()
     sim1 = float(reports[-1]['sim_time'])
     node.terminate()
     node.wait(30)
@@ -317,7 +304,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f'real-time factor: {(sim1 - sim0) / (wall1 - wall0):.1f}x (node diagnostics)')
     print(f'CPU: sim_node {(cpu1 - cpu0) / (sim1 - sim0) * 1e3:.1f} ms per sim s '
           f'(sim s per CPU s of the node: {(sim1 - sim0) / (cpu1 - cpu0):.1f})')
-    print(_machine(machine0, machine1))
+    print(machine(machine0, machine1))
     spinner.stop()
     executor.shutdown()
     probe.destroy_node()

@@ -104,7 +104,7 @@ def test_reduced_pendulum_matches_the_model(theta1: float, tau: float, drag_heig
     ce = tau / params.engine_ratio
     ev = model.evaluate(state, ce, 0.0)
     assert ev.engine_torque == ce  # inside the envelope
-    assert ev.drive_couple == pytest.approx(engine_wheel_couple(params, ce, 11.6), rel=1e-15)
+    assert ev.drive_couple == engine_wheel_couple(veh, ce, 11.6)  # the model's own law
     pend = veh.pendulum(state)
     predicted = (-pend.pendulum_moment * math.sin(pend.psi) + pend.frame_couple(
         ev.drive_couple)) / pend.inertia

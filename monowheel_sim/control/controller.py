@@ -79,6 +79,7 @@ import math
 
 from ..config.controller import ControllerOptions
 from ..model import MonowheelParams, ParameterError, limit_couples
+from ..model.dynamics import transmitted
 from .supervisor import CoupleBounds, coast_tilt_limits, frame_bounds, frame_gains
 from .vehicle import VehicleConstants
 
@@ -179,20 +180,16 @@ def couple_range(params: MonowheelParams) -> tuple[float, float]:
     return -top, top
 
 
-def engine_wheel_couple(params: MonowheelParams, engine_torque: float, relative: float
+def engine_wheel_couple(vehicle: VehicleConstants, engine_torque: float, relative: float
                         ) -> float:
     """Return the drivetrain's couple on the wheel [N m] for the engine couple Ce [N m].
 
-    ``relative`` [rad/s] is theta2' - theta1'. ``eta * ne * Ce`` in drive (Ce turns the engine
-    the way it goes; at ``relative`` = 0 a forward Ce) and ``ne * Ce / eta`` in overrun (the
-    wheel drives the engine against its couple): the model's law
-    (:func:`~monowheel_sim.model.dynamics.transmitted`, ``docs/model.md``).
+    ``relative`` [rad/s] is theta2' - theta1'. The model's own law,
+    :func:`~monowheel_sim.model.dynamics.transmitted` (``docs/model.md``): ``eta * ne * Ce`` in
+    drive (Ce turns the engine the way it goes; at ``relative`` = 0 a forward Ce) and
+    ``ne * Ce / eta`` in overrun (the wheel drives the engine against its couple).
     """
-    side = -1.0 if relative < 0.0 else 1.0
-    ne, eta = params.engine_ratio, params.drivetrain_efficiency
-    if engine_torque * side > 0.0:
-        return ne * (engine_torque * eta)
-    return ne * (engine_torque / eta)
+    return transmitted(vehicle.c, engine_torque, -1 if relative < 0.0 else 1)
 
 
 def allocate(vehicle: VehicleConstants, tau: float, state: Sequence[float]
@@ -221,10 +218,10 @@ def allocate(vehicle: VehicleConstants, tau: float, state: Sequence[float]
     largest = max(p.max_engine_torque, p.max_engine_braking_torque)
     wanted = min(max(wanted, -largest), largest)
     ce, _ = limit_couples(p, wanted, 0.0, engine_speed)
-    rest = tau - engine_wheel_couple(p, ce, relative)
+    rest = tau - engine_wheel_couple(vehicle, ce, relative)
     cb = min(-rest * direction, p.max_brake_torque) if rest * direction < 0.0 else 0.0
     ce, cb = limit_couples(p, ce, cb, engine_speed)
-    return ce, cb, engine_wheel_couple(p, ce, relative) - direction * cb
+    return ce, cb, engine_wheel_couple(vehicle, ce, relative) - direction * cb
 
 
 class SetpointTimeout:
@@ -535,7 +532,7 @@ class SpeedController:
             self.holds += 1
             relative = state[3] - state[2]
             ce, cb = limit_couples(p, *self._held, veh.engine_speed(state))
-            tau = engine_wheel_couple(p, ce, relative) - (-1.0 if relative < 0.0 else 1.0) * cb
+            tau = engine_wheel_couple(veh, ce, relative) - (-1.0 if relative < 0.0 else 1.0) * cb
             return self._output(time, setpoint, speed, veh.psi(state[0]), ce, cb, tau,
                                 MODE_HOLDING, reset, loop_delay, remapped)
 

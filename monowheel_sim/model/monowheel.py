@@ -171,6 +171,14 @@ class MonowheelModel:
         """
         return engine_speed(self.c, state)
 
+    def _at(self, c: Coefficients, state: Sequence[float], engine_torque: float,
+            brake_torque: float) -> tuple[State, float, float, Mode]:
+        """Return the checked state and couples (brake clamped as in the integrator), the mode."""
+        x = self.check_state(state)
+        ce, cb = self.check_inputs(engine_torque, brake_torque)
+        cb = brake_limit(c, cb)
+        return x, ce, cb, mode_at(c, x, ce, cb)
+
     def accelerations(self, state: Sequence[float], engine_torque: float,
                       brake_torque: float = 0.0, *,
                       apply_limits: bool = True) -> tuple[float, float]:
@@ -181,10 +189,7 @@ class MonowheelModel:
         :class:`~monowheel_sim.model.errors.InputError` for a non-finite state or input.
         """
         c = self.c if apply_limits else self.free
-        x = self.check_state(state)
-        ce, cb = self.check_inputs(engine_torque, brake_torque)
-        cb = brake_limit(c, cb)
-        mode = mode_at(c, x, ce, cb)
+        x, ce, cb, mode = self._at(c, state, engine_torque, brake_torque)
         a1, a2, _, _, _, _ = solve(c, x, ce, cb, mode)
         return a1, a2
 
@@ -202,11 +207,8 @@ class MonowheelModel:
         envelope (at the rev limiter, the couple that holds the speed), Cb clamped to
         [0, max_brake_torque]. See :meth:`evaluate` for everything else at the state.
         """
-        x = self.check_state(state)
-        ce, cb = self.check_inputs(engine_torque, brake_torque)
-        cb = brake_limit(self.c, cb)
-        mode = self.mode_at(x, ce, cb)
-        return self.solve(x, ce, cb, mode)[5], cb
+        x, ce, cb, mode = self._at(self.c, state, engine_torque, brake_torque)
+        return solve(self.c, x, ce, cb, mode)[5], cb
 
     def evaluate(self, state: Sequence[float], engine_torque: float,
                  brake_torque: float = 0.0, *, apply_limits: bool = True) -> Evaluation:
@@ -215,10 +217,7 @@ class MonowheelModel:
         ``apply_limits`` false: the couples act as requested (the coefficients ``free``).
         """
         c = self.c if apply_limits else self.free
-        x = self.check_state(state)
-        ce, cb = self.check_inputs(engine_torque, brake_torque)
-        cb = brake_limit(c, cb)
-        mode = mode_at(c, x, ce, cb)
+        x, ce, cb, mode = self._at(c, state, engine_torque, brake_torque)
         a1, a2, rr, brake, _, couple = solve(c, x, ce, cb, mode)
         w1, w2 = x[2], x[3]
         fx, fy = self._contact(x, a1, a2)

@@ -26,8 +26,10 @@ from ``joint_states``, the forces from ``contact_wrench``, the engine's couple a
 ``powertrain_states`` (what the sim applied: after its envelope, the command timeout and in
 any variant) and the brake's limit from ``cmd_brake`` held and clamped to its range; the
 vehicle (``--params``, default: the built-in one) gives mu, R and the energy. A bag without
-``powertrain_states`` (recorded before the sim published it) gets the engine couple from the
-frame joint's effort, as the plot did before; the couples panel names the source. Time is sim
+``powertrain_states`` (recorded without it, or before sim_node published it) gets the engine
+couple from the frame joint's effort through the drivetrain of ``--params``; the couples panel
+names the source. (A sim_node from before the powertrain had no drivetrain losses: give its
+bags a vehicle file with ``drivetrain_efficiency: 1.0``.) Time is sim
 time from the messages: the header stamps of stamped topics, and for the unstamped commands
 the sim time at which they were published (see :func:`read_bag`), not the bag's receive times.
 """
