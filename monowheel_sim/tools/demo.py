@@ -306,7 +306,9 @@ def summary_rows(data: DemoData, params: MonowheelParams, max_frame_angle: float
     peak = float(np.max(psi))
     return [
         ('sim time', f'{data.t[-1]:.1f} s'),
-        ('top speed', f'{np.max(data.speed):.2f} m/s (vehicle limit '
+        # The steady top speed; the rev limiter bounds the engine speed relative to the frame,
+        # so a swinging frame can carry the wheel beyond it for a moment.
+        ('top speed', f'{np.max(data.speed):.2f} m/s (steady top speed '
                       f'{top_speed(params):.2f} m/s)'),
         ('distance', f'{data.x[-1] - data.x[0]:.1f} m'),
         ('final speed', f'{data.speed[-1]:.2f} m/s'),
