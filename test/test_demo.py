@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+import re
 import subprocess
 import sys
 from typing import Any
@@ -158,8 +159,19 @@ def check_summary_against_header_stamps(run: Path) -> None:
     rows = sorted(r for r in rows if r[0] <= end)
     t = np.array([r[0] for r in rows]) * 1e-9
     theta2 = np.array([r[1] for r in rows])
-    # The engine's shaft power, as the sim reports it (each state has its powertrain sample).
-    power = np.clip(np.array([engine[r[0]] for r in rows]), 0.0, None)
+    # The engine's shaft power, as the sim reports it: each state has its powertrain sample
+    # (one stamp per publish boundary) unless it was lost before the bag; then the sample
+    # before holds, and the summary must have counted the loss.
+    lost = [r[0] for r in rows if r[0] not in engine
+            and min(engine) <= r[0] <= max(engine)]
+    assert len(lost) <= 0.01 * len(rows), f'{len(lost)} of {len(rows)} powertrain samples lost'
+    stamps = sorted(engine)
+    held_stamp = [stamps[max(0, int(np.searchsorted(stamps, r[0], side='right')) - 1)]
+                  for r in rows]
+    power = np.clip(np.array([engine[s] for s in held_stamp]), 0.0, None)
+    row = (run / 'summary.txt').read_text().split('state samples missing', 1)[1].splitlines()[0]
+    counted = re.search(r'powertrain_states (\d+)', row.split('(')[0])
+    assert (int(counted.group(1)) if counted else 0) >= len(lost), row
     energy_kj = float(np.sum(power * np.diff(t, prepend=t[0]))) / 1e3
     distance = params.wheel_radius * float(theta2[-1] - theta2[0])
     assert energy_kj > 1.0 and distance > 10.0  # the profile drives the vehicle

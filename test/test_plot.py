@@ -271,3 +271,25 @@ def test_engine_couple_is_what_the_sim_applied(tmp_path: Path, powertrain: bool)
     power = params.engine_ratio * expected * data.state[:, 3]
     work = np.sum(0.5 * np.diff(t) * (power[1:] + power[:-1]))
     assert data.work[-1] == pytest.approx(work, rel=1e-9)
+
+
+def test_state_samples_lost_before_the_bag_are_counted(tmp_path: Path) -> None:
+    """A stamp that joint_states has and contact_wrench lacks is counted for contact_wrench.
+
+    Stamps before the last topic's first sample or after the first topic's last one are
+    edges of the recording (subscriptions start and stop one by one), not losses.
+    """
+    from monowheel_sim.model import MonowheelParams
+
+    dt = 10_000_000
+    gone = {5_000_000_000 + k * dt for k in (0, 50, 51, 199)}  # an edge, two inside, an edge
+    messages = [(topic, stamp, msg) for topic, stamp, msg in sim_messages()
+                if not (topic == '/contact_wrench' and stamp in gone)]
+    bag = tmp_path / 'bag'
+    write_bag(bag, messages)
+    data = plot.read_bag(bag, MonowheelParams())
+    assert data.missing == {'joint_states': 0, 'contact_wrench': 2}
+    whole = tmp_path / 'whole'
+    write_bag(whole, sim_messages())
+    assert plot.read_bag(whole, MonowheelParams()).missing == {'joint_states': 0,
+                                                               'contact_wrench': 0}

@@ -318,10 +318,22 @@ def summary_rows(data: DemoData, params: MonowheelParams, max_frame_angle: float
         ('peak slip margin', f'{np.max(data.slip_margin):.3f} (|Fx|/(mu Fy), slips at 1)'),
         ('energy used (engine)', f'{np.sum(np.clip(engine_power, 0, None) * dt) / 1e3:.1f} kJ'),
         ('energy braked (brake)', f'{np.sum(brake_power * dt) / 1e3:.1f} kJ'),
+        ('state samples missing', missing_row(data)),
         ('supervisor interventions', f'{ctl.get("supervisor_interventions_total", "n/a")} of '
                                      f'{ctl.get("updates_total", "n/a")} updates'),
         ('actuator saturations', f'{ctl.get("saturations_total", "n/a")} updates'),
     ]
+
+
+def missing_row(data: DemoData) -> str:
+    """Return the summary's count of state samples lost between the sim and the bag."""
+    lost = {name: n for name, n in data.missing.items() if n}
+    if not lost:
+        checked = ', '.join(sorted(data.missing))
+        return f'none ({checked} checked)' if checked else 'not checked (no stamped state topics)'
+    return (', '.join(f'{name} {n}' for name, n in sorted(lost.items()))
+            + ' (publish stamps the other state topics have; the figures hold the sample '
+              'before)')
 
 
 def format_table(rows: Sequence[tuple[str, str]]) -> str:

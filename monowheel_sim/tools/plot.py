@@ -71,7 +71,11 @@ class RunData:
     NaN where none was recorded; ``diagnostics`` the last key/values of each status name;
     ``engine_source`` where the engine couple comes from (``powertrain_states``; in a bag of
     an older sim_node the frame joint's effort or the commands through the limits; the CSV's
-    ``engine_torque`` column).
+    ``engine_torque`` column). ``missing`` counts, per stamped state topic of the bag, the
+    publish stamps that another state topic has and it lacks (the sim publishes all state
+    topics at each publish boundary with one stamp, so each is a sample lost between the sim
+    and the bag: a subscriber that fell more than the publisher's depth behind); the series
+    hold their previous sample over such a stamp.
     """
 
     t: Array
@@ -90,11 +94,32 @@ class RunData:
     counts: dict[str, int] = field(default_factory=dict)
     diagnostics: dict[str, dict[str, str]] = field(default_factory=dict)
     engine_source: str = "simulate's CSV"
+    missing: dict[str, int] = field(default_factory=dict)
 
     @property
     def slip_t(self) -> Array:
         """Times of ``slip_margin`` (= ``force_t``)."""
         return self.force_t
+
+
+#: The state topics sim_node publishes at each publish boundary, all with the boundary's stamp.
+STAMPED_STATE = ('joint_states', 'powertrain_states', 'contact_wrench')
+
+
+def _missing_stamps(messages: dict[str, list[Any]]) -> dict[str, int]:
+    """Per topic, the header stamps of the other topics in ``messages`` that it lacks.
+
+    Only between the latest first stamp and the earliest last stamp of the topics: a
+    recorder subscribes to each topic when it discovers it, and stops them one by one.
+    """
+    stamps = {name: {m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
+                     for m in items} for name, items in messages.items() if items}
+    if not stamps:
+        return {}
+    lo = max(min(s) for s in stamps.values())
+    hi = min(max(s) for s in stamps.values())
+    every = {s for have in stamps.values() for s in have if lo <= s <= hi}
+    return {name: len(every - have) for name, have in stamps.items()}
 
 
 def _held(times: list[float], values: list[float], at: Array) -> Array:
@@ -221,6 +246,8 @@ def read_bag(path: Path, params: MonowheelParams, t0_ns: int | None = None,
                                in zip(ns, items, strict=True)
                                if t1_ns is None or t <= t1_ns), key=lambda item: item[0])
     joints_t = series['joint_states']
+    missing = _missing_stamps({name: [m for _, m in series[name]] for name in STAMPED_STATE
+                               if name in series})
     if not joints_t:
         msg_text = f'{path}: no joint_states up to {t1_ns} ns of sim time'
         raise BagError(msg_text)
@@ -278,7 +305,7 @@ def read_bag(path: Path, params: MonowheelParams, t0_ns: int | None = None,
     energy, work = _energy_and_work(model, t, state, ce, cb, power)
     r = params.wheel_radius
     return RunData(t, state, r * state[:, 3], r * state[:, 1], setpoint, ce, cb, force_t, fx,
-                   fy, slip, energy, work, counts, diagnostics, source)
+                   fy, slip, energy, work, counts, diagnostics, source, missing)
 
 
 def read_csv(path: Path) -> RunData:
