@@ -132,3 +132,17 @@ def test_the_model_has_no_import_cycle() -> None:
     assert 'monowheel_sim.model.integrator' not in every['monowheel_sim.model.dynamics']
     assert not every['monowheel_sim.model.integrator'] & {'monowheel_sim.model.monowheel',
                                                           'monowheel_sim.model'}
+
+
+def test_the_world_is_ros_free_and_stands_on_model_and_config() -> None:
+    for path in sorted((PACKAGE / 'world').glob('*.py')):
+        ours = {m for m in imports(path) if not m.startswith(('monowheel_sim.world',
+                                                              'monowheel_sim.model',
+                                                              'monowheel_sim.config'))}
+        assert not ours, (path.name, ours)
+        tree = ast.parse(path.read_text(encoding='utf-8'))
+        roots = {a.name.split('.')[0] for n in ast.walk(tree) if isinstance(n, ast.Import)
+                 for a in n.names}
+        roots |= {n.module.split('.')[0] for n in ast.walk(tree)
+                  if isinstance(n, ast.ImportFrom) and n.module and not n.level}
+        assert not roots & {'rclpy', 'std_msgs', 'sensor_msgs', 'diagnostic_msgs'}, path.name

@@ -339,6 +339,41 @@ def test_bad_commands_are_rejected_and_counted(probe: Probe, rt: NodeProcess) ->
     wait_diag(probe, '/rt', lambda m: diagnostics_values(m, 'commands')['cmd_torque'] == '3.5')
 
 
+def test_cmd_couples_sets_both_couples_at_one_step_all_or_none(probe: Probe,
+                                                             rt: NodeProcess) -> None:
+    k_p = call_step(probe, SetBool, '/rt/sim_node/pause', SetBool.Request(data=True))
+    try:
+        before = int(diagnostics_values(latest_diag(probe, '/rt'), 'commands')['rejected_total'])
+        probe.publish('/rt/cmd_couples', JointState(name=['brake', 'engine'],
+                                                    effort=[1.25, 2.75]))
+        diag = wait_diag(probe, '/rt', lambda m: diagnostics_values(m, 'commands')[
+            'cmd_torque'] == '2.75')
+        values = diagnostics_values(diag, 'commands')
+        assert values['cmd_brake'] == '1.25'
+        assert int(values['cmd_torque_step']) == int(values['cmd_brake_step']) == k_p
+        # Rejected whole, each counted once: a bad value, an unknown name, a repeated name,
+        # lengths that differ. Nothing changes.
+        for name, effort in ((['engine', 'brake'], [5.0, math.nan]), (['engine', 'clutch'],
+                             [5.0, 0.0]), (['engine', 'engine'], [5.0, 6.0]),
+                             (['engine'], [5.0, 1.0]), (['brake', 'engine'], [-1.0, 5.0])):
+            probe.publish('/rt/cmd_couples', JointState(name=name, effort=effort))
+        diag = wait_diag(probe, '/rt', lambda m: int(diagnostics_values(m, 'commands')[
+            'rejected_total']) >= before + 5)
+        values = diagnostics_values(diag, 'commands')
+        assert int(values['rejected_total']) == before + 5
+        assert (values['cmd_torque'], values['cmd_brake']) == ('2.75', '1.25')
+        assert 'cmd_couples: names must be distinct, of engine and brake' in rt.stderr
+        # A name left out keeps its command.
+        probe.publish('/rt/cmd_couples', JointState(name=['engine'], effort=[0.5]))
+        diag = wait_diag(probe, '/rt', lambda m: diagnostics_values(m, 'commands')[
+            'cmd_torque'] == '0.5')
+        assert diagnostics_values(diag, 'commands')['cmd_brake'] == '1.25'
+    finally:
+        call_step(probe, SetBool, '/rt/sim_node/pause', SetBool.Request(data=False))
+        # Clear both streams: a brake left set would time out under the tests that follow.
+        call_step(probe, Trigger, '/rt/sim_node/reset', Trigger.Request())
+
+
 CONTROLLER = '''
 import sys, rclpy
 from rclpy.node import Node

@@ -138,8 +138,7 @@ def test_a_reset_that_cannot_start_reports_failure() -> None:
     sim = SimNode('reset_probe', context=context)
     try:
         good = sim.options
-        with sim._gate:
-            sim._sim.command('torque', 1.0)
+        sim._inbox.call(lambda: sim._sim.command('torque', 1.0))  # on the sim's writer
         # Values that validation refuses: the node's own check is bypassed on purpose, to reach
         # the path that a reset takes if its first step fails (e.g. a non-finite result).
         # (A copy of the vehicle's options with the field set past __post_init__'s check.)

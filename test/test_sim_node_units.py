@@ -41,8 +41,8 @@ from monowheel_sim.model import (
 )
 from monowheel_sim.nodes.messages import Frames, Sample, StateMessages, joint_efforts
 from monowheel_sim.nodes.parameters import SIM_PARAMETERS
-from monowheel_sim.nodes.stepper import CommandError, Stepper
 from monowheel_sim.tools.generate import INTERFACES_DOC, render_interfaces_doc
+from monowheel_sim.world.stepper import CommandError, Stepper
 
 MODEL = MonowheelModel(MonowheelParams())
 

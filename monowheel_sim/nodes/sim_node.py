@@ -18,22 +18,24 @@
 in ``docs/ros_interfaces.md``; in short:
 
 * The node owns time. Physics advances in whole steps of ``dt = 1/physics_rate_hz`` (the
-  :class:`~monowheel_sim.nodes.stepper.Stepper`); sim time is ``k * dt`` for the integer step
+  :class:`~monowheel_sim.world.stepper.Stepper`); sim time is ``k * dt`` for the integer step
   counter ``k``, published on ``/clock`` and used for every stamp.
-* A pacing thread of its own advances the simulation; the executor's thread only serves the
-  subscriptions, services, parameters and the diagnostics timer. (An rclpy timer wake-up costs
+* One writer: a pacing thread of its own advances the simulation, latches the commands,
+  applies resets, pauses and parameter changes, and publishes. The executor's thread only
+  records what arrived, with its arrival time, in the :class:`~monowheel_sim.world.inbox.Inbox`
+  (services and parameter changes wait there for their answer). (An rclpy timer wake-up costs
   about 0.7 ms of CPU in the executor, a thread's sleep on the monotonic clock about 20 us:
-  at 100 wake-ups per second that is most of the node's cost at real time.) One lock, the
-  :class:`_Gate`, guards the simulation; the pacing thread hands it to waiting callbacks between
-  publish periods, so they are served promptly even at real_time_factor 0.
-* ``real_time_factor`` > 0: the pacing thread sleeps until the wall time at which the next
+  at 100 wake-ups per second that is most of the node's cost at real time.)
+* When to step is the :class:`~monowheel_sim.world.pacing.Pacer` 's answer.
+  ``real_time_factor`` > 0: the pacing thread sleeps until the wall time at which the next
   publish boundary is due (the period scaled by the factor), then advances the simulation to the
   wall-clock target in whole steps, catching up after a late wake-up (at most
   :data:`MAX_CATCH_UP_S` of sim time at once; beyond that the lag is dropped and counted as an
-  overrun). A command is latched at the step the target has reached when it arrives, so
-  wall-clock jitter never changes the physics.
-  ``real_time_factor`` = 0: publish periods run back to back, and callbacks that wait for the
-  lock get it between two periods.
+  overrun). What arrived takes effect at the step its arrival time belongs to, so wall-clock
+  jitter never changes the physics, and commands that arrive within one step's wall time, on
+  different topics, take effect at the same step.
+  ``real_time_factor`` = 0: publish periods run back to back; what arrived takes effect at the
+  next publish boundary. ``cmd_couples`` sets both couples at one step whatever the rate.
 * With the same commands taking effect at the same steps the trajectory is bit-identical to
   :func:`monowheel_sim.model.simulate` at any real-time factor. ``/diagnostics`` (absolute,
   statuses named ``<node's full name>: <task>``) reports the step at which the latest command
@@ -43,6 +45,7 @@ in ``docs/ros_interfaces.md``; in short:
 from __future__ import annotations
 
 from collections.abc import Sequence
+import contextlib
 from fractions import Fraction
 import math
 import sys
@@ -50,7 +53,7 @@ import threading
 import time
 from typing import Any
 
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped, WrenchStamped
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import SetParametersResult
@@ -68,88 +71,36 @@ from ..config import SIM_NODE_OPTION_NAMES, VehicleOptions, WorldOptions, check_
 from ..model import PARAMETER_NAMES, MonowheelModel, MonowheelParams, ParameterError, State
 from ..model.integrator import advance
 from ..model.measures import frame_angle, slip_margin
-from . import messages
+from ..world.inbox import Arrival, Inbox, InboxClosedError
+from ..world.pacing import Pacer
+from ..world.stepper import CommandError, Stepper
+from . import messages, sim_diagnostics
 from .interfaces import (
     DIAGNOSTICS_TOPIC,
-    HARDWARE_ID,
     QOS_CLOCK,
     QOS_COMMAND,
     QOS_STATE,
     QOS_TF,
-    status_name,
 )
 from .parameters import SIM_PARAMETERS, is_builtin
 from .runner import spin_node
-from .stepper import CommandError, Stepper
 
 __all__ = ['MAX_CATCH_UP_S', 'SimNode', 'main']
 
 #: Most sim time one wake-up may integrate to catch up with the wall clock [s].
 MAX_CATCH_UP_S = 0.1
-#: The pacing thread wakes this long after a publish boundary is due, so that rounding of the
-#: due time never leaves the boundary one step short [ns].
-WAKE_MARGIN_NS = 1_000
 #: Wall time between two polls of the publishers' subscription counts [ns]: topics without a
 #: subscriber are not built; a subscriber gets its first message at most this long after
 #: rclpy has discovered it.
 SUBSCRIBERS_POLL_NS = 50_000_000
-DIAGNOSTICS_PERIOD_S = 1.0
+DIAGNOSTICS_PERIOD_NS = 1_000_000_000
 REJECT_LOG_PERIOD_NS = 1_000_000_000  # at most one rejected-command warning per stream per s
-_OK, _WARN, _ERROR = DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR
+#: The two couples of ``cmd_couples`` (sensor_msgs/JointState ``name`` / ``effort``), named
+#: as in ``powertrain_states``.
+COUPLE_NAMES = {'engine': 'torque', 'brake': 'brake'}
+#: How long a service or parameter change waits for the pacing thread's answer [s].
+ANSWER_TIMEOUT_S = 10.0
 RCLError = _rclpy.RCLError  # the middleware's error type (public in neither distribution)
-
-
-class _Window:
-    """Statistics gathered between two diagnostics messages."""
-
-    def __init__(self, now_ns: int, k: int) -> None:
-        self.wall_ns = now_ns
-        self.k = k
-        self.cpu = time.process_time()
-        self.ticks = 0
-        self.period_sum = 0.0
-        self.period_sq = 0.0
-        self.period_max_dev = 0.0
-        self.overruns = 0
-        self.rejected = 0
-        self.slip_margin = 0.0
-        self.min_fy = math.inf
-        self.overturned = False
-        self.paused_ns = 0
-
-
-class _Gate:
-    """The lock around the simulation, which the pacing thread hands over to waiting callbacks.
-
-    Callbacks take it with ``with gate:``, the pacing thread with ``with gate.lock:``. A plain
-    lock would starve the executor at real_time_factor 0: the pacing thread would release and
-    retake it before a woken waiter got the GIL. :meth:`give_way`, called by the pacing thread
-    between publish periods while not holding the lock, waits until every callback that asked
-    for the lock has got it.
-    """
-
-    def __init__(self) -> None:
-        self.lock = threading.Lock()
-        self._turn = threading.Condition(threading.Lock())
-        self._waiting = 0
-
-    def __enter__(self) -> None:
-        with self._turn:
-            self._waiting += 1
-        self.lock.acquire()
-        with self._turn:
-            self._waiting -= 1
-            self._turn.notify_all()
-
-    def __exit__(self, *exc_info: object) -> None:
-        self.lock.release()
-
-    def give_way(self) -> None:
-        """Return once no callback is waiting for the lock (pacing thread, lock not held)."""
-        if self._waiting:  # unlocked read: a callback arriving now is served after one period
-            with self._turn:
-                while self._waiting:
-                    self._turn.wait()
 
 
 class SimNode(Node):
@@ -165,8 +116,9 @@ class SimNode(Node):
         file that gives the node nothing or an override that a file shadows.
         """
         # Set first: rclpy may call destroy_node() on a node whose __init__ raised.
-        self._gate = _Gate()
         self._wake = threading.Event()  # interrupts the pacing thread's sleep
+        self._inbox = Inbox(self._wake.set, self._now_ns)
+        self._pacer: Pacer | None = None
         self._stopping = False
         self._thread: threading.Thread | None = None
         self._thread_error: BaseException | None = None
@@ -217,6 +169,7 @@ class SimNode(Node):
         self._subscribers_due = 0
         self.create_subscription(Float64, 'cmd_torque', self._on_torque, QOS_COMMAND)
         self.create_subscription(Float64, 'cmd_brake', self._on_brake, QOS_COMMAND)
+        self.create_subscription(JointState, 'cmd_couples', self._on_couples, QOS_COMMAND)
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.create_service(SetBool, '~/pause', self._on_pause)
 
@@ -227,19 +180,12 @@ class SimNode(Node):
         # Run-time statistics (diagnostics) and pacing state.
         self._paused = False
         self._reported_failure = False
-        #: Largest |frame angle from hanging| [rad] at the publish steps since start or ~/reset.
-        self._frame_peak = 0.0
-        self._catch_ups = 0
-        self._overruns = 0
-        self._publish_failures = 0
-        self._timeouts = 0
+        self._totals = sim_diagnostics.Totals()
         self._reject_logged: dict[str, int] = {}
-        self._last_tick_ns: int | None = None
         now = self._now_ns()
-        self._window = _Window(now, 0)
+        self._window = sim_diagnostics.Window(now, 0)
+        self._diagnostics_due_ns = now + DIAGNOSTICS_PERIOD_NS
         self._pause_start_ns: int | None = None
-        self._diag_timer = self.create_timer(DIAGNOSTICS_PERIOD_S, self._on_diagnostics,
-                                             clock=self._steady)
         self._thread_failed = self.create_guard_condition(self._raise_thread_error)
         self._publish_boundaries(self._sim.k, force=True)
         self._schedule()
@@ -266,104 +212,93 @@ class SimNode(Node):
         self._n_pub = opts.steps_per(opts.publish_rate_hz)
         self._n_clock = opts.steps_per(opts.clock_rate_hz)
         self._n_markers = opts.steps_per(opts.marker_rate_hz)
-        self._max_steps = max(self._n_pub, math.ceil(MAX_CATCH_UP_S * opts.physics_rate_hz))
         # Step counts between the boundaries at which something may be published.
         self._periods = tuple(n for n, on in ((self._n_pub, True),
                                               (self._n_clock, opts.publish_clock),
                                               (self._n_markers, opts.publish_markers)) if on)
+        rates = {'physics_rate_hz': opts.physics_rate_hz, 'boundary_steps': self._n_pub,
+                 'real_time_factor': opts.real_time_factor}
+        if self._pacer is None:
+            self._pacer = Pacer(self._now_ns, max_catch_up_s=MAX_CATCH_UP_S, **rates)
+        else:
+            self._pacer.configure(**rates)
+
+    @property
+    def pacer(self) -> Pacer:
+        """The wall-clock schedule of the simulation."""
+        assert self._pacer is not None
+        return self._pacer
 
     def _schedule(self) -> None:
         """(Re)start pacing from now: after start-up, a reset, a resume or a rate change."""
-        self._anchor_ns = self._now_ns()
-        self._anchor_k = self._sim.k
-        self._last_tick_ns = None
-        rtf = self._opts.real_time_factor
-        if rtf > 0.0:
-            self._tick_period_s = self._n_pub * self._opts.dt / rtf
-            self._wall_ns_per_step = 1e9 / (rtf * self._opts.physics_rate_hz)
-        else:
-            self._tick_period_s = self._wall_ns_per_step = 0.0
+        self.pacer.restart(self._sim.k)
         self._wake.set()
 
     def _running(self) -> bool:
         return not self._paused and self._sim.failure is None
 
-    def _target_k(self, now_ns: int) -> int:
-        elapsed = (now_ns - self._anchor_ns) * 1e-9
-        return self._anchor_k + math.floor(
-            elapsed * self._opts.real_time_factor * self._opts.physics_rate_hz + 1e-9)
-
     def _pace(self) -> None:
-        """Advance the simulation until :meth:`destroy_node` (the pacing thread's loop)."""
-        gate, wake = self._gate, self._wake
+        """Run the simulation's one writer (the pacing thread's loop) until destroy_node.
+
+        Each turn: apply what arrived, each at its step; step as the pacer says; publish
+        the diagnostics when due; sleep until the next boundary, an arrival or a wake-up.
+        """
+        wake = self._wake
         try:
-            while True:
-                with gate.lock:
-                    wake.clear()  # under the lock, so a _schedule() after this is not lost
-                    if self._stopping:
-                        return
-                    delay = self._advance()
-                if delay is None:
-                    wake.wait()
-                elif delay > 0.0:
+            while not self._stopping:
+                wake.clear()  # before taking: an arrival after this sets it again
+                for arrival in self._inbox.take():
+                    self._apply_arrival(arrival)
+                delay = self._advance()
+                now = self._now_ns()
+                if now >= self._diagnostics_due_ns:
+                    self._diagnostics_due_ns = max(self._diagnostics_due_ns
+                                                   + DIAGNOSTICS_PERIOD_NS, now)
+                    self._publish_diagnostics()
+                until_diagnostics = (self._diagnostics_due_ns - now) * 1e-9
+                delay = until_diagnostics if delay is None else min(delay, until_diagnostics)
+                if delay > 0.0:
                     wake.wait(delay)
-                gate.give_way()
         except Exception as exc:  # handed to the executor's thread, which raises it
+            self._inbox.close(f'the simulation stopped: {exc}')
             if self._stopping or not self.context.ok():
                 return  # shutting down: publishing on a context that is gone fails
             self._thread_error = exc
             self._thread_failed.trigger()
+        self._inbox.close('sim_node is shutting down')
 
     def _raise_thread_error(self) -> None:
         if self._thread_error is not None:
             raise self._thread_error
 
-    def _advance(self) -> float | None:
-        """One turn of the pacing thread (lock held): step, then return the sleep [s].
+    def _apply_arrival(self, arrival: Arrival) -> None:
+        """Step to the step ``arrival`` belongs to (real_time_factor > 0), then apply it."""
+        if self._running() and self.pacer.real_time_factor > 0.0:
+            self._take(self.pacer.steps_due(self._sim.k, arrival.wall_ns))
+        arrival.run()
 
-        ``None``: paused or frozen, sleep until :meth:`_schedule` wakes the thread.
+    def _advance(self) -> float | None:
+        """One turn of the pacing loop: step as due, then return the sleep [s].
+
+        ``None``: paused or frozen, sleep until an arrival or a wake-up.
         """
         if not self._running():
             return None
-        n_pub = self._n_pub
-        if self._opts.real_time_factor <= 0.0:
-            self._run(n_pub - self._sim.k % n_pub)
-            return 0.0
-        now = self._now_ns()
-        if self._last_tick_ns is not None:
-            w = self._window
-            period = (now - self._last_tick_ns) * 1e-9
-            w.ticks += 1
-            w.period_sum += period
-            w.period_sq += period * period
-            w.period_max_dev = max(w.period_max_dev, abs(period - self._tick_period_s))
-        self._last_tick_ns = now
-        self._catch_up(now)
-        k_next = (self._sim.k // n_pub + 1) * n_pub
-        due = self._anchor_ns + math.ceil((k_next - self._anchor_k) * self._wall_ns_per_step)
-        return (due + WAKE_MARGIN_NS - self._now_ns()) * 1e-9
+        pacer = self.pacer
+        if pacer.real_time_factor > 0.0:
+            pacer.tick()
+        self._take(pacer.steps_due(self._sim.k))
+        return pacer.sleep_s(self._sim.k)
 
-    def _catch_up(self, now: int | None = None) -> None:
-        """Advance to the wall-clock target in whole steps (real_time_factor > 0 only)."""
-        if not self._running() or self._opts.real_time_factor <= 0.0:
-            return
-        now = self._now_ns() if now is None else now
-        n = self._target_k(now) - self._sim.k
-        if n <= 0:
-            return
-        if n > 2 * self._n_pub:
-            self._catch_ups += 1
-        if n > self._max_steps:
-            self._overruns += 1
-            self._window.overruns += 1
+    def _take(self, turn: Any) -> None:
+        """Take the steps of ``turn`` (a :class:`~monowheel_sim.world.pacing.Turn`)."""
+        if turn.dropped:
             self.get_logger().warning(
-                f'cannot keep up: {n} steps due, integrating {self._max_steps} and dropping '
-                f'{(n - self._max_steps) * self._opts.dt:.3f} s of sim time '
-                f'({self._overruns} overruns so far)', throttle_duration_sec=5.0)
-            n = self._max_steps
-            self._anchor_ns = now
-            self._anchor_k = self._sim.k + n
-        self._run(n)
+                f'cannot keep up: {turn.steps + turn.dropped} steps due, integrating '
+                f'{turn.steps} and dropping {turn.dropped * self._opts.dt:.3f} s of sim time '
+                f'({self.pacer.overruns} overruns so far)', throttle_duration_sec=5.0)
+        if turn.steps > 0:
+            self._run(turn.steps)
 
     def _run(self, n: int) -> None:
         """Take ``n`` steps, stopping at each boundary where something may be published."""
@@ -391,7 +326,7 @@ class SimNode(Node):
         for cmd in (self._sim.torque, self._sim.brake):
             if cmd.timed_out and not cmd.reported:
                 cmd.reported = True
-                self._timeouts += 1
+                self._totals.timeouts += 1
                 # Not throttled: one line per stream and timeout (a throttle is per call site,
                 # so two streams timing out together would show only one).
                 self.get_logger().warning(
@@ -454,10 +389,10 @@ class SimNode(Node):
         except RCLError as exc:
             if not self.context.ok():
                 raise  # shutting down: let the caller's shutdown handling see it
-            self._publish_failures += 1
+            self._totals.publish_failures += 1
             self.get_logger().warning(
                 f'{publisher.topic_name}: publish failed ({exc}); '
-                f'{self._publish_failures} failures so far, continuing',
+                f'{self._totals.publish_failures} failures so far, continuing',
                 throttle_duration_sec=5.0)
 
     def _track(self, sample: messages.Sample) -> None:
@@ -469,141 +404,88 @@ class SimNode(Node):
         phi = self._model.params.body_cog_angle + sample.state[0]
         if math.sin(phi) < 0.0:
             w.overturned = True
-        self._frame_peak = max(self._frame_peak, abs(frame_angle(
+        self._totals.frame_peak = max(self._totals.frame_peak, abs(frame_angle(
             self._model.params.body_cog_angle, sample.state[0])))
-
-    def _on_diagnostics(self) -> None:
-        with self._gate:
-            self._publish_diagnostics()
 
     def _publish_diagnostics(self) -> None:
         now = self._now_ns()
         w = self._window
-        sim, opts = self._sim, self._opts
-        wall = (now - w.wall_ns) * 1e-9
         if self._pause_start_ns is not None:
             w.paused_ns += now - max(self._pause_start_ns, w.wall_ns)
-        running_wall = max(wall - w.paused_ns * 1e-9, 1e-9)
-        steps = sim.k - w.k
-        sim_s = steps * opts.dt
-        cpu = time.process_time() - w.cpu
-        level = _WARN if w.overruns else _OK
-        state = ('frozen' if sim.failure else 'paused' if self._paused else 'running')
-        mean = w.period_sum / w.ticks if w.ticks else 0.0
-        std = math.sqrt(max(w.period_sq / w.ticks - mean * mean, 0.0)) if w.ticks else 0.0
-        timing = messages.diagnostic_status(
-            status_name(self.get_fully_qualified_name(), 'timing'), level,
-            f'{state}; {w.overruns} overruns in the last {wall:.1f} s' if w.overruns
-            else state, HARDWARE_ID, {
-                'sim_time': sim.time,
-                'step': sim.k,
-                'state': state,
-                'physics_rate_hz_target': opts.physics_rate_hz,
-                'physics_rate_hz_achieved': steps / running_wall,
-                'real_time_factor_target': opts.real_time_factor,
-                'real_time_factor_achieved': sim_s / running_wall,
-                'tick_period_mean_s': mean,
-                'tick_period_std_s': std,
-                'tick_period_max_deviation_s': w.period_max_dev,
-                'catch_up_ticks_total': self._catch_ups,
-                'overruns_total': self._overruns,
-                'publish_failures_total': self._publish_failures,
-                'cpu_s_per_sim_s': cpu / sim_s if sim_s > 0 else 0.0,
-            })
-        rejected = sim.rejected - w.rejected
-        applied = self._model.evaluate(sim.state, *sim.last_request)
-        timed_out = [c.name for c in (sim.torque, sim.brake) if c.timed_out]
-        cmd_msg = []
-        if rejected:
-            cmd_msg.append(f'{rejected} commands rejected')
-        if timed_out:
-            cmd_msg.append(f'{", ".join(timed_out)} timed out')
-        commands = messages.diagnostic_status(
-            status_name(self.get_fully_qualified_name(), 'commands'), _WARN if cmd_msg else _OK,
-            '; '.join(cmd_msg) or 'ok', HARDWARE_ID, {
-                'cmd_torque': sim.torque.value,
-                'cmd_torque_step': -1 if sim.torque.received_step is None
-                else sim.torque.received_step,
-                'cmd_brake': sim.brake.value,
-                'cmd_brake_step': -1 if sim.brake.received_step is None
-                else sim.brake.received_step,
-                'applied_engine_torque': applied.engine_torque,
-                'applied_brake_torque': applied.brake_torque,
-                'engine_speed': applied.engine_speed,
-                'engine_limit': applied.engine_limit,
-                'rejected_total': sim.rejected,
-                'timeouts_total': self._timeouts,
-            })
-        vehicle = self._vehicle_status(w)
-        self._send(self._pub_diag, messages.diagnostic_array(
-            self.stamp_ns(sim.k), [timing, commands, vehicle]))
-        self._window = _Window(now, sim.k)
-        self._window.rejected = sim.rejected
-        if self._pause_start_ns is not None:
             self._pause_start_ns = now
-
-    def _vehicle_status(self, w: _Window) -> DiagnosticStatus:
         sim = self._sim
-        theta1 = sim.state[0]
-        phi = self._model.params.body_cog_angle + theta1
-        overturned = w.overturned or math.sin(phi) < 0.0
-        problems = []
-        level = _OK
-        if sim.failure is not None:
-            level = _ERROR
-            problems.append(f'numerical failure, frozen until ~/reset: {sim.failure}')
-        if w.min_fy <= 0.0:
-            level = _ERROR
-            problems.append('wheel off the ground (Fy <= 0): the model does not hold')
-        if w.slip_margin >= 1.0:
-            level = max(level, _WARN)
-            problems.append('|Fx| >= mu*Fy: the tyre would slip (no-slip assumption fails)')
-        if overturned:
-            level = max(level, _WARN)
-            problems.append('frame past horizontal (overturn)')
-        return messages.diagnostic_status(
-            status_name(self.get_fully_qualified_name(), 'vehicle'), level,
-            '; '.join(problems) or 'ok', HARDWARE_ID, {
-                'slip_margin_max': w.slip_margin,
-                'normal_force_min_n': w.min_fy if w.min_fy < math.inf else 'n/a',
-                'frame_angle_rad': theta1,
-                'frame_angle_peak_rad': self._frame_peak,
-                'overturned': overturned,
-                'numerical_failure': sim.failure or '',
-            })
+        self._send(self._pub_diag, messages.diagnostic_array(
+            self.stamp_ns(sim.k), sim_diagnostics.statuses(
+                self.get_fully_qualified_name(), now, w, self.pacer.take_stats(), self.pacer,
+                sim, self._model, self._totals, paused=self._paused)))
+        self._window = sim_diagnostics.Window(now, sim.k, rejected=sim.rejected)
 
     # ------------------------------------------------------------------ commands
 
-    def _command(self, which: str, value: float) -> None:
-        self._catch_up()  # the command takes effect at the step wall time has reached
+    def _post(self, action: Any) -> None:
+        """Hand ``action`` to the pacing thread, applied at the step of its arrival."""
+        # Closed: shutting down, or the simulation failed (the executor raises that).
+        with contextlib.suppress(InboxClosedError):
+            self._inbox.post(action)
+
+    def _command(self, values: dict[str, float]) -> None:
+        """Latch ``values`` (pacing thread): ``'torque'`` and/or ``'brake'`` [N m]."""
         try:
-            self._sim.command(which, value)
+            self._sim.commands(values)
         except CommandError as exc:
-            # Throttled per stream (rclpy's throttle is per call site, shared by both).
-            now = self._now_ns()
-            if now - self._reject_logged.get(which, -(10**18)) >= REJECT_LOG_PERIOD_NS:
-                self._reject_logged[which] = now
-                self.get_logger().warning(
-                    f'rejected: {exc} ({self._sim.rejected} rejected commands so far)')
-            return
+            self._log_rejection('+'.join(sorted(values)), str(exc))
+
+    def _log_rejection(self, stream: str, text: str) -> None:
+        # Throttled per stream (rclpy's throttle is per call site, shared by all).
+        now = self._now_ns()
+        if now - self._reject_logged.get(stream, -(10**18)) >= REJECT_LOG_PERIOD_NS:
+            self._reject_logged[stream] = now
+            self.get_logger().warning(
+                f'rejected: {text} ({self._sim.rejected} rejected commands so far)')
 
     def _on_torque(self, msg: Float64) -> None:
-        with self._gate:
-            self._command('torque', msg.data)
+        value = msg.data
+        self._post(lambda: self._command({'torque': value}))
 
     def _on_brake(self, msg: Float64) -> None:
-        with self._gate:
-            self._command('brake', msg.data)
+        value = msg.data
+        self._post(lambda: self._command({'brake': value}))
+
+    def _on_couples(self, msg: JointState) -> None:
+        """``cmd_couples``: engine and/or brake couple in one message, latched together."""
+        names, effort = list(msg.name), list(msg.effort)
+        problem = None
+        if len(names) != len(effort) or not names:
+            problem = (f'name and effort must have the same length >= 1, got {len(names)} '
+                       f'names and {len(effort)} efforts')
+        elif len(set(names)) != len(names) or not set(names) <= set(COUPLE_NAMES):
+            problem = f'names must be distinct, of engine and brake, got {names!r}'
+        if problem is not None:
+            def reject(text: str = f'cmd_couples: {problem}; keeping the commands') -> None:
+                self._sim.rejected += 1
+                self._log_rejection('cmd_couples', text)
+
+            self._post(reject)
+            return
+        values = {COUPLE_NAMES[n]: float(e) for n, e in zip(names, effort, strict=True)}
+        self._post(lambda: self._command(values))
 
     # ------------------------------------------------------------------ services
 
+    def _answer(self, action: Any, response: Any, what: str) -> Any:
+        """Run ``action`` on the pacing thread and return its response (``what`` for errors)."""
+        try:
+            return self._inbox.call(action, ANSWER_TIMEOUT_S)
+        except (InboxClosedError, TimeoutError) as exc:
+            response.success = False
+            response.message = f'{what} not done: {exc}'
+            return response
+
     def _on_reset(self, request: Trigger.Request, response: Trigger.Response
                   ) -> Trigger.Response:
-        with self._gate:
-            return self._reset(response)
+        return self._answer(lambda: self._reset(response), response, 'reset')
 
     def _reset(self, response: Trigger.Response) -> Trigger.Response:
-        self._catch_up()
         try:
             state = first_state(self._model, self._opts)
         except ParameterError as exc:
@@ -613,7 +495,7 @@ class SimNode(Node):
             self.get_logger().error(response.message)
             return response
         self._sim.reset(state)
-        self._frame_peak = 0.0
+        self._totals.frame_peak = 0.0
         self._reported_failure = False
         self._schedule()
         response.success = True
@@ -624,13 +506,13 @@ class SimNode(Node):
 
     def _on_pause(self, request: SetBool.Request, response: SetBool.Response
                   ) -> SetBool.Response:
-        with self._gate:
-            return self._pause(request.data, response)
+        pause = request.data
+        return self._answer(lambda: self._pause(pause, response), response, 'pause')
 
     def _pause(self, pause: bool, response: SetBool.Response) -> SetBool.Response:
         if pause and not self._paused:
-            self._catch_up()
             self._paused = True
+            self.pacer.pause()
             self._pause_start_ns = self._now_ns()
         elif not pause and self._paused:
             now = self._now_ns()
@@ -638,7 +520,7 @@ class SimNode(Node):
                 self._window.paused_ns += now - max(self._pause_start_ns, self._window.wall_ns)
             self._paused = False
             self._pause_start_ns = None
-            self._schedule()
+            self.pacer.resume(self._sim.k)
         response.success = True
         response.message = (f'{"paused" if self._paused else "running"} at '
                             f't = {self._sim.time:.6f} s (step {self._sim.k})')
@@ -665,15 +547,18 @@ class SimNode(Node):
         return SetParametersResult(successful=True)
 
     def _apply_parameters(self, parameters: list[Parameter]) -> None:
-        """Post-set callback: apply validated changes at the next step boundary."""
-        with self._gate:
-            self._apply(parameters)
+        """Post-set callback: apply validated changes at the step of their arrival."""
+        try:
+            self._inbox.call(lambda: self._apply(parameters), ANSWER_TIMEOUT_S)
+        except (InboxClosedError, TimeoutError) as exc:
+            self.get_logger().error(f'parameter change not applied: {exc}')
 
     def _apply(self, parameters: list[Parameter]) -> None:
-        self._catch_up()
         ours = [p for p in parameters if not is_builtin(p.name)]
+        values = dict(self._values)  # replaced whole: the on-set callback reads it
         for p in ours:
-            self._values[p.name] = SIM_PARAMETERS.validate(p.name, p.value)
+            values[p.name] = SIM_PARAMETERS.validate(p.name, p.value)
+        self._values = values
         changed = {p.name for p in ours}
         if not changed:
             return
@@ -706,11 +591,14 @@ class SimNode(Node):
 
     def destroy_node(self) -> None:
         """Stop the pacing thread, then destroy the node."""
-        with self._gate:
-            self._stopping = True
-            self._wake.set()
-        if self._thread is not None and self._thread is not threading.current_thread():
-            self._thread.join()
+        self._stopping = True
+        self._inbox.close('sim_node is shutting down')
+        self._wake.set()
+        thread = self._thread
+        # ident is None until start(): a Ctrl-C can land between the thread's creation and it.
+        if (thread is not None and thread.ident is not None
+                and thread is not threading.current_thread()):
+            thread.join()
         super().destroy_node()
 
 

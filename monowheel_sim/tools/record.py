@@ -76,6 +76,7 @@ PACKAGE_TYPES: dict[str, tuple[str, ...]] = {
     'cmd_vel': ('geometry_msgs/msg/Twist', 'geometry_msgs/msg/TwistStamped'),
     'cmd_torque': ('std_msgs/msg/Float64',),
     'cmd_brake': ('std_msgs/msg/Float64',),
+    'cmd_couples': ('sensor_msgs/msg/JointState',),
     'joint_states': ('sensor_msgs/msg/JointState',),
     'powertrain_states': ('sensor_msgs/msg/JointState',),
     'odom': ('nav_msgs/msg/Odometry',),

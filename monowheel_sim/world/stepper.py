@@ -13,7 +13,7 @@
 # limitations under the License.
 """Deterministic fixed-step simulation of the vehicle with latched commands (no ROS here).
 
-The node owns a :class:`Stepper` and only decides *when* to call :meth:`Stepper.step`; the
+The world owns a :class:`Stepper` and only decides *when* to call :meth:`Stepper.step`; the
 trajectory is a function of the initial state and of the step index at which each command
 took effect, never of wall-clock timing. Sim time is ``t_k = k * dt`` with an integer step
 counter ``k`` (floats are never accumulated), which is exactly the time grid of
@@ -27,7 +27,7 @@ counter ``k`` (floats are never accumulated), which is exactly the time grid of
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 import math
 
@@ -111,17 +111,29 @@ class Stepper:
         Raises :class:`CommandError` (and counts it) for a non-finite value or a negative
         brake; the previous command is kept.
         """
-        cmd = self.torque if which == 'torque' else self.brake
-        x = float(value)
-        if not math.isfinite(x):
-            self.rejected += 1
-            msg = f'{cmd.name}: must be finite, got {x!r}; keeping {cmd.value!r}'
-            raise CommandError(msg)
-        if which == 'brake' and x < 0.0:
-            self.rejected += 1
-            msg = f'{cmd.name}: must be >= 0 N m, got {x!r}; keeping {cmd.value!r}'
-            raise CommandError(msg)
-        cmd.value, cmd.received_step, cmd.timed_out, cmd.reported = x, self.k, False, False
+        self.commands({which: value})
+
+    def commands(self, values: Mapping[str, float]) -> None:
+        """Hold each of ``values`` (``'torque'`` and/or ``'brake'``) from step k, all or none.
+
+        Raises :class:`CommandError` (and counts one rejection) if any value is non-finite or
+        the brake negative: then no command changes.
+        """
+        checked = []
+        for which, value in values.items():
+            cmd = self.torque if which == 'torque' else self.brake
+            x = float(value)
+            if not math.isfinite(x):
+                self.rejected += 1
+                msg = f'{cmd.name}: must be finite, got {x!r}; keeping {cmd.value!r}'
+                raise CommandError(msg)
+            if which == 'brake' and x < 0.0:
+                self.rejected += 1
+                msg = f'{cmd.name}: must be >= 0 N m, got {x!r}; keeping {cmd.value!r}'
+                raise CommandError(msg)
+            checked.append((cmd, x))
+        for cmd, x in checked:
+            cmd.value, cmd.received_step, cmd.timed_out, cmd.reported = x, self.k, False, False
 
     def requested(self) -> tuple[float, float]:
         """Return the (Ce, Cb) commands in force at the current step, before limits."""
