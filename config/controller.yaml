@@ -7,6 +7,7 @@
   ros__parameters:
     control_rate_hz:       100.0                  # [Hz] control updates (cmd_torque + cmd_brake) per second of sim time, clocked by the joint_states stamps (in (0, 10000])
     use_stamped_cmd_vel:   false                  # [-] subscribe cmd_vel as geometry_msgs/TwistStamped instead of Twist (true or false, read-only)
+    setpoint_sync:         false                  # [-] synchronous set-points (needs use_stamped_cmd_vel): each update at a state stamped t waits until a cmd_vel stamped t or later has arrived and uses the newest stamped t or earlier, so that a set-point source that answers every state makes the closed loop deterministic under the sim's lockstep (true or false, read-only)
     cmd_timeout:           3.0                    # [s] time without a cmd_vel, in both sim time and wall time, after which the set-point goes to 0 (a smooth stop at max_deceleration); 0 disables (in [0, 3600])
     max_speed:             30.0                   # [m/s] largest forward speed set-point (larger ones are clamped) (in [0, 1000])
     max_reverse_speed:     3.0                    # [m/s] largest reverse speed set-point magnitude (in [0, 1000])

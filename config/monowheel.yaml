@@ -10,10 +10,13 @@
   ros__parameters:
     # The world's options (monowheel_sim/config/world.py); "read-only" ones
     # can only be set at start-up.
-    physics_rate_hz:  1000.0               # [Hz] physics steps per second of sim time, for every vehicle (dt = 1/rate, at most 0.01 s: the RK4 step that stays within 5e-7 rad of a converged run) (in [100, 100000], read-only)
-    real_time_factor: 1.0                  # [1] sim seconds per wall second; 0 = as fast as possible (in [0, 1000])
-    clock_rate_hz:    100.0                # [Hz] /clock messages per second of sim time; rounded to whole physics steps (in (0, 100000])
-    publish_clock:    true                 # [-] publish /clock (the world owns sim time; other nodes use use_sim_time) (true or false, read-only)
+    physics_rate_hz:    1000.0               # [Hz] physics steps per second of sim time, for every vehicle (dt = 1/rate, at most 0.01 s: the RK4 step that stays within 5e-7 rad of a converged run) (in [100, 100000], read-only)
+    real_time_factor:   1.0                  # [1] sim seconds per wall second; 0 = as fast as possible (in [0, 1000])
+    clock_rate_hz:      100.0                # [Hz] /clock messages per second of sim time; rounded to whole physics steps (in (0, 100000])
+    publish_clock:      true                 # [-] publish /clock (the world owns sim time; other nodes use use_sim_time) (true or false, read-only)
+    lockstep:           false                # [-] advance one publish period at a time, each once every publisher of cmd_torque, cmd_brake and cmd_couples has answered the state that began it (or ~/step is called): the closed loop is deterministic at any real_time_factor (true or false, read-only)
+    lockstep_timeout_s: 1.0                  # [s] wall time a lockstep period waits for every controller; then the world runs free (with a warning) until every controller answers a period again (in (0, 3600])
+    start_paused:       false                # [-] start paused at step 0 (~/pause false starts it), so that a recorder or a controller can connect before sim time moves (true or false, read-only)
     # The vehicle's own options (monowheel_sim/config/vehicle.py).
     variant:            "full"               # [-] model variant: full (the complete model), paper (the Lagrangian of the paper's energies, eqs. 14 and 17) or printed (eqs. 20 and 21 as printed, errors included) (full or paper or printed, read-only)
     publish_rate_hz:    100.0                # [Hz] state topics per second of sim time (joint_states, odom, wheel_pose, contact_wrench); rounded to whole physics steps (in (0, 100000])

@@ -298,6 +298,10 @@ def test_options_rules() -> None:
         ControllerOptions.from_mapping({'max_tilt_command': 0.8})
     with pytest.raises(ParameterError, match=r'^use_stamped_cmd_vel: must be true or false'):
         ControllerOptions.from_mapping({'use_stamped_cmd_vel': 1})
+    with pytest.raises(ParameterError, match=r'^setpoint_sync: needs use_stamped_cmd_vel'):
+        ControllerOptions.from_mapping({'setpoint_sync': True})
+    assert ControllerOptions.from_mapping({'setpoint_sync': True,
+                                           'use_stamped_cmd_vel': True}).setpoint_sync
 
 
 def test_controller_file_round_trips() -> None:

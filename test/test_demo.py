@@ -199,3 +199,51 @@ def test_an_unwritable_run_directory_is_one_line(tmp_path: Path) -> None:
     lines = [ln for ln in done.stderr.splitlines() if ln.strip()]
     assert len(lines) == 1 and 'Traceback' not in done.stderr, done.stderr
     assert lines[0].startswith('demo: cannot create the run directory: Not a directory')
+
+
+def decoded_run(run: Path) -> dict[str, list[Any]]:
+    """Return the run's messages per topic, decoded, in bag order (rosbags' AnyReader).
+
+    Up to the run's end by header stamp; unstamped commands (one per state) as many as there
+    are joint_states. Not /clock (best effort: a sample may be lost on the way to the
+    recorder) and not /diagnostics (wall-clock measurements by definition).
+    """
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_typestore
+
+    facts = json.loads((run / 'run.json').read_text())
+    end = facts['t0_ns'] + round(facts['duration'] * 1e9)
+    topics: dict[str, list[Any]] = {}
+    with AnyReader([run / 'bag'], default_typestore=get_typestore(Stores.ROS2_KILTED)) as reader:
+        conns = [c for c in reader.connections if c.topic not in ('/clock', '/diagnostics')]
+        for conn, _, raw in reader.messages(connections=conns):
+            msg = reader.deserialize(raw, conn.msgtype)
+            header = getattr(msg, 'header', None)
+            if header is None or header.stamp.sec * 1_000_000_000 + header.stamp.nanosec <= end:
+                topics.setdefault(conn.topic, []).append(msg)
+    n = len(topics['/joint_states'])
+    return {topic: msgs[:n] for topic, msgs in topics.items()}
+
+
+def test_two_lockstep_runs_give_the_same_bag_and_summary(tmp_path: Path) -> None:
+    runs = [tmp_path / 'a', tmp_path / 'b']
+    for run in runs:
+        done = run_demo('--lockstep', '--out', str(run), '--profile', '0:0, 0.5:6, 2:0',
+                        '--duration', '3')
+        assert done.returncode == 0, done.stderr
+    a, b = (decoded_run(run) for run in runs)
+    assert set(a) == set(b) >= {'/joint_states', '/powertrain_states', '/odom', '/cmd_vel',
+                                '/cmd_torque', '/cmd_brake', '/contact_wrench'}
+    assert len(a['/joint_states']) == 301  # every period of the 3 s, the state at 0 s included
+    for topic in a:
+        assert len(a[topic]) == len(b[topic]), topic
+        # Decoded messages compared field by field (never bytes: rclpy leaves CDR padding).
+        assert [repr(m) for m in a[topic]] == [repr(m) for m in b[topic]], topic
+    wall_rows = ('wall time (loop)', 'bag', 'figure')  # wall-clock facts and paths
+
+    def rows(run: Path) -> list[str]:
+        return [line for line in (run / 'summary.txt').read_text().splitlines()
+                if not line.startswith(wall_rows)]
+
+    assert rows(runs[0]) == rows(runs[1])
+    assert any(line.startswith('supervisor interventions') for line in rows(runs[0]))

@@ -70,7 +70,7 @@ def test_defaults_are_valid() -> None:
     ({'clock_rate_hz': 2000.0}, r'clock_rate_hz: must be <= physics_rate_hz'),
     ({'initial_theta1': 'x'}, r'initial_theta1: must be a real number, got str'),
     ({'real_time_factr': 1.0}, r'real_time_factr: unknown node parameter'),
-    ({'lockstep': True}, r'lockstep: unknown node parameter'),  # no lockstep mode yet
+    ({'lockstep_mode': True}, r'lockstep_mode: unknown node parameter'),  # a typo of lockstep
 ])
 def test_bad_options_name_the_parameter_and_rule(values: dict, message: str) -> None:
     with pytest.raises(ParameterError, match=message):

@@ -11,7 +11,7 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""The world's ROS-free parts: the pacer on a fake clock, the inbox, the stepper's commands."""
+"""The world's ROS-free parts on a fake clock: pacer, inbox, stepper commands, lockstep."""
 
 from __future__ import annotations
 
@@ -21,6 +21,7 @@ import pytest
 
 from monowheel_sim.model import MonowheelModel, MonowheelParams
 from monowheel_sim.world.inbox import Inbox, InboxClosedError
+from monowheel_sim.world.lockstep import Lockstep, Verdict
 from monowheel_sim.world.pacing import WAKE_MARGIN_NS, Pacer, Turn
 from monowheel_sim.world.stepper import CommandError, Stepper
 
@@ -237,3 +238,59 @@ def test_commands_in_one_call_latch_at_one_step_all_or_none() -> None:
     assert sim.rejected == 1
     sim.commands({'brake': 0.5})
     assert (sim.torque.received_step, sim.brake.received_step) == (5, 8)
+
+
+# ---------------------------------------------------------------------- lockstep
+
+TOPICS = ('/cmd_torque', '/cmd_brake', '/cmd_couples')
+
+
+def test_lockstep_goes_once_every_registered_controller_answered() -> None:
+    clock = FakeClock()
+    lock = Lockstep(TOPICS, 1_000 * MS, clock)
+    assert lock.mode == 'start'
+    pubs = {'/cmd_torque': 1, '/cmd_brake': 1, '/cmd_couples': 0}  # controller_node
+    assert lock.registered(pubs) and not lock.registered(dict.fromkeys(TOPICS, 0))
+    lock.wait(pubs)
+    assert lock.mode == 'locked'
+    lock.answer('/cmd_torque')
+    assert lock.check(pubs) == Verdict(go=False, wait_ns=1_000 * MS)
+    assert lock.missing(pubs) == '/cmd_torque 1 of 1, /cmd_brake 0 of 1'
+    lock.answer('/cmd_brake')
+    assert lock.check(pubs).go and lock.periods == 1
+    # A second controller on cmd_couples, registered when the next wait began, must answer.
+    two = {**pubs, '/cmd_couples': 1}
+    lock.wait(two)
+    lock.answer('/cmd_torque')
+    lock.answer('/cmd_brake')
+    assert not lock.check(two).go
+    lock.answer('/cmd_couples')
+    assert lock.check(two).go
+    # One that registers during a wait is not waited for until the next one.
+    lock.wait(pubs)
+    lock.answer('/cmd_torque')
+    lock.answer('/cmd_brake')
+    assert lock.check(two).go
+
+
+def test_lockstep_times_out_runs_free_and_locks_again() -> None:
+    clock = FakeClock()
+    lock = Lockstep(TOPICS, 300 * MS, clock)
+    pubs = {'/cmd_torque': 1, '/cmd_brake': 0, '/cmd_couples': 0}
+    lock.wait(pubs)
+    clock.advance(200 * MS)
+    assert lock.check(pubs) == Verdict(go=False, wait_ns=100 * MS)
+    clock.advance(100 * MS)
+    assert lock.check(pubs) == Verdict(go=False, timed_out=True)
+    assert lock.mode == 'free' and lock.timeouts == 1
+    # Free: a period without every answer keeps it free, one with them locks it again.
+    assert not lock.free_boundary(pubs)
+    lock.answer('/cmd_torque')
+    assert lock.free_boundary(pubs)
+    assert lock.mode == 'locked'
+    # A controller that has gone (its publisher no longer counted) is not waited for; with
+    # none left the barrier is never complete (the timeout decides).
+    gone = dict.fromkeys(TOPICS, 0)
+    assert not lock.check(gone).go
+    with pytest.raises(ValueError, match='must be > 0'):
+        Lockstep(TOPICS, 0, clock)

@@ -68,6 +68,11 @@ class ControllerOptions(Options):
     use_stamped_cmd_vel: bool = option(
         'bool', False, '-', 'subscribe cmd_vel as geometry_msgs/TwistStamped instead of Twist',
         read_only=True)
+    setpoint_sync: bool = option(
+        'bool', False, '-', 'synchronous set-points (needs use_stamped_cmd_vel): each update at '
+        'a state stamped t waits until a cmd_vel stamped t or later has arrived and uses the '
+        'newest stamped t or earlier, so that a set-point source that answers every state '
+        'makes the closed loop deterministic under the sim\'s lockstep', read_only=True)
     cmd_timeout: float = _double(
         3.0, 's', 'time without a cmd_vel, in both sim time and wall time, after which the '
         'set-point goes to 0 (a smooth stop at max_deceleration); 0 disables', 0.0, 3600.0)
@@ -135,7 +140,11 @@ class ControllerOptions(Options):
         0.0, 1000.0, low_open=True)
 
     def check_rules(self) -> None:
-        """Check the supervisor's margin and tilt against its limit, and the node name."""
+        """Check the supervisor's margin and tilt against its limit, the node name, sync."""
+        if self.setpoint_sync and not self.use_stamped_cmd_vel:
+            msg = ('setpoint_sync: needs use_stamped_cmd_vel (a set-point is matched to a state '
+                   'by its stamp), which is false')
+            raise ParameterError(msg)
         if not self.supervisor_margin < self.max_frame_angle:
             msg = (f'supervisor_margin: must be < max_frame_angle ({self.max_frame_angle!r} '
                    f'rad), got {self.supervisor_margin!r}')

@@ -170,6 +170,7 @@ class Options:
         """Return every option of the class, in declaration order (of files and docs)."""
         found = _DECLARATIONS.get(cls)
         if found is None:
+            # Every subclass is a dataclass (the base cannot be declared one for mypy).
             found = tuple(dataclasses.replace(f.metadata[OPTION_KEY], name=f.name)
                           for f in dataclasses.fields(cls)  # type: ignore[arg-type]
                           if OPTION_KEY in f.metadata)

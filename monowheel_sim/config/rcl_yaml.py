@@ -198,6 +198,8 @@ def rcl_value(text: str) -> ParameterValue:
         values = [rcl_scalar(e.value, e.style or '', e.tag) for e in scalars]
         if not values or len({type(v) for v in values}) != 1:
             return None
+        # One element type (checked above): mypy cannot narrow a list of the scalar union to
+        # one of the homogeneous lists of the return type.
         return values  # type: ignore[return-value]
     if len(scalars) != 1:
         return None

@@ -55,6 +55,19 @@ class WorldOptions(Options):
         'bool', True, '-', 'publish /clock (the world owns sim time; other nodes use '
         'use_sim_time)', read_only=True)
 
+    lockstep: bool = option(
+        'bool', False, '-', 'advance one publish period at a time, each once every publisher of '
+        'cmd_torque, cmd_brake and cmd_couples has answered the state that began it (or '
+        '~/step is called): the closed loop is deterministic at any real_time_factor',
+        read_only=True)
+    lockstep_timeout_s: float = option(
+        'double', 1.0, 's', 'wall time a lockstep period waits for every controller; then the '
+        'world runs free (with a warning) until every controller answers a period again',
+        low=0.0, high=3600.0, low_open=True)
+    start_paused: bool = option(
+        'bool', False, '-', 'start paused at step 0 (~/pause false starts it), so that a '
+        'recorder or a controller can connect before sim time moves', read_only=True)
+
     def check_rules(self) -> None:
         """Check the clock rate against the physics rate."""
         if self.clock_rate_hz > self.physics_rate_hz:

@@ -244,6 +244,8 @@ def _limit_all(printed: bool, coefficients: Array, ce: Array, cb: Array, speed: 
 
 
 # The kernels replace their Python functions (same names, so the compiled code finds them).
+# A Kernel is called like the function it wraps, but it is another type to mypy: hence the
+# ignores.
 _run = Kernel(_run, helpers=(_vehicle,))  # type: ignore[assignment]
 _limit_all = Kernel(_limit_all, helpers=(_vehicle,))  # type: ignore[assignment]
 

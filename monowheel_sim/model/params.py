@@ -282,6 +282,8 @@ class MonowheelParams:
             msg = (f'{unknown[0]}: unknown vehicle parameter (known: '
                    f'{", ".join(PARAMETER_NAMES)})')
             raise ParameterError(msg)
+        # The names were checked against the fields above; mypy cannot tie a dict's keys to
+        # the dataclass's keyword parameters.
         return cls(**values)  # type: ignore[arg-type]
 
     def to_dict(self) -> dict[str, float]:

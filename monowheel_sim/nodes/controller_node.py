@@ -41,6 +41,7 @@ the vehicle in use, with running totals.
 
 from __future__ import annotations
 
+from collections import deque
 from collections.abc import Sequence
 import math
 import struct
@@ -144,6 +145,10 @@ class ControllerNode(Node):
         self._state_wall: float | None = None
         self._last_update: float | None = None
         self._pending_setpoint: float | None = None
+        #: setpoint_sync: stamped set-points (t [s], value [m/s]) not yet used, oldest first,
+        #: and the update that waits for one stamped at or after its state.
+        self._stamped: deque[tuple[float, float]] = deque()
+        self._deferred: tuple[JointState, tuple[float, float, float, float], float] | None = None
         self._last: ControlOutput | None = None
         self._stamp_ns = 0
         self._updates = 0
@@ -361,7 +366,31 @@ class ControllerNode(Node):
         self._setpoint(msg.linear.x)
 
     def _on_cmd_vel_stamped(self, msg: TwistStamped) -> None:
-        self._setpoint(msg.twist.linear.x)
+        if not self._options.setpoint_sync:
+            self._setpoint(msg.twist.linear.x)
+            return
+        value = msg.twist.linear.x
+        if not math.isfinite(value):
+            self._setpoint(value)  # rejected and counted, as unsynchronised
+            return
+        t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        if self._stamped and t < self._stamped[-1][0]:
+            self._stamped.clear()  # the source's time went back (a restart): start anew
+        self._stamped.append((t, value))
+        self._run_deferred()
+
+    def _run_deferred(self) -> None:
+        """setpoint_sync: run the waiting update once a set-point stamped at or after it came."""
+        if self._deferred is None or not self._stamped or self._stamped[-1][0] < self._deferred[2]:
+            return
+        msg, state, t = self._deferred
+        self._deferred = None
+        value = None
+        while self._stamped and self._stamped[0][0] <= t:
+            value = self._stamped.popleft()[1]
+        if value is not None:
+            self._watchdog.receive(value, t, time.monotonic())
+        self._update(msg, state, t)
 
     def _on_newest_state(self, data: bytes) -> None:
         t = cdr_stamp(data)
@@ -398,11 +427,20 @@ class ControllerNode(Node):
         if self._last_update is not None and t - self._last_update < period - 0.5e-3:
             return
         self._last_update = t
+        if self._options.setpoint_sync:
+            self._deferred = (msg, state, t)  # a newer state replaces one still waiting
+            self._run_deferred()
+            return
+        self._update(msg, state, t)
+
+    def _update(self, msg: JointState, state: tuple[float, float, float, float],
+                t: float) -> None:
+        """Compute and publish the couples for the state ``state`` stamped ``t`` [s]."""
         now = time.monotonic()
         delay = max(self._meter.delay(t, now), self._command_lag(msg, state, t))
         self._delay_max = max(self._delay_max, delay)
         # With the largest delay of the last second of wall time: resume after a calm second.
-        out = self._controller.update(t, state, self._watchdog.setpoint(t, wall), delay,
+        out = self._controller.update(t, state, self._watchdog.setpoint(t, now), delay,
                                       self._meter.worst(delay, now))
         if out.reset:
             self._lag.reset()

@@ -72,6 +72,7 @@ from ..model import PARAMETER_NAMES, MonowheelModel, MonowheelParams, ParameterE
 from ..model.integrator import advance
 from ..model.measures import frame_angle, slip_margin
 from ..world.inbox import Arrival, Inbox, InboxClosedError
+from ..world.lockstep import Lockstep
 from ..world.pacing import Pacer
 from ..world.stepper import CommandError, Stepper
 from . import messages, sim_diagnostics
@@ -100,6 +101,10 @@ REJECT_LOG_PERIOD_NS = 1_000_000_000  # at most one rejected-command warning per
 COUPLE_NAMES = {'engine': 'torque', 'brake': 'brake'}
 #: How long a service or parameter change waits for the pacing thread's answer [s].
 ANSWER_TIMEOUT_S = 10.0
+#: The command topics whose publishers are lockstep's controllers.
+COMMAND_TOPICS = ('cmd_torque', 'cmd_brake', 'cmd_couples')
+#: While lockstep waits, the publisher counts are polled this often at least [s].
+LOCKSTEP_POLL_S = 0.05
 RCLError = _rclpy.RCLError  # the middleware's error type (public in neither distribution)
 
 
@@ -117,6 +122,7 @@ class SimNode(Node):
         """
         # Set first: rclpy may call destroy_node() on a node whose __init__ raised.
         self._wake = threading.Event()  # interrupts the pacing thread's sleep
+        self._scheduled_wake = True  # the last wake-up was the schedule's (not an arrival's)
         self._inbox = Inbox(self._wake.set, self._now_ns)
         self._pacer: Pacer | None = None
         self._stopping = False
@@ -172,6 +178,7 @@ class SimNode(Node):
         self.create_subscription(JointState, 'cmd_couples', self._on_couples, QOS_COMMAND)
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.create_service(SetBool, '~/pause', self._on_pause)
+        self.create_service(Trigger, '~/step', self._on_step)
 
         self.add_pre_set_parameters_callback(SIM_PARAMETERS.as_double)
         self.add_on_set_parameters_callback(self._validate_parameters)
@@ -187,7 +194,18 @@ class SimNode(Node):
         self._diagnostics_due_ns = now + DIAGNOSTICS_PERIOD_NS
         self._pause_start_ns: int | None = None
         self._thread_failed = self.create_guard_condition(self._raise_thread_error)
-        self._publish_boundaries(self._sim.k, force=True)
+        self._lockstep = (Lockstep([self.resolve_topic_name(t) for t in COMMAND_TOPICS],
+                                   round(opts.lockstep_timeout_s * 1e9), self._now_ns)
+                          if opts.lockstep else None)
+        self._lockstep_last_ns: int | None = None  # wall time the last locked period began
+        self._halt = False  # set at a boundary where the lockstep world waits: _run stops
+        if self._lockstep is None:
+            self._publish_boundaries(self._sim.k, force=True)
+        # (In lockstep the first state is published once a controller is there to answer it.)
+        if opts.start_paused:
+            self._paused = True
+            self.pacer.pause()
+            self._pause_start_ns = now
         self._schedule()
         self._thread = threading.Thread(target=self._pace, name='sim_node pacing', daemon=True)
         self._thread.start()
@@ -256,9 +274,11 @@ class SimNode(Node):
                                                    + DIAGNOSTICS_PERIOD_NS, now)
                     self._publish_diagnostics()
                 until_diagnostics = (self._diagnostics_due_ns - now) * 1e-9
+                boundary = delay is not None and delay <= until_diagnostics
                 delay = until_diagnostics if delay is None else min(delay, until_diagnostics)
-                if delay > 0.0:
-                    wake.wait(delay)
+                # Only a wake-up for a boundary is a tick of the schedule (for the period
+                # statistics): not one for an arrival or for the diagnostics.
+                self._scheduled_wake = (delay <= 0.0 or not wake.wait(delay)) and boundary
         except Exception as exc:  # handed to the executor's thread, which raises it
             self._inbox.close(f'the simulation stopped: {exc}')
             if self._stopping or not self.context.ok():
@@ -273,7 +293,8 @@ class SimNode(Node):
 
     def _apply_arrival(self, arrival: Arrival) -> None:
         """Step to the step ``arrival`` belongs to (real_time_factor > 0), then apply it."""
-        if self._running() and self.pacer.real_time_factor > 0.0:
+        if (self._running() and self.pacer.real_time_factor > 0.0
+                and (self._lockstep is None or self._lockstep.mode == 'free')):
             self._take(self.pacer.steps_due(self._sim.k, arrival.wall_ns))
         arrival.run()
 
@@ -284,11 +305,106 @@ class SimNode(Node):
         """
         if not self._running():
             return None
+        if self._lockstep is not None and self._lockstep.mode != 'free':
+            return self._lockstep_turn()
         pacer = self.pacer
-        if pacer.real_time_factor > 0.0:
+        if pacer.real_time_factor > 0.0 and self._scheduled_wake:
             pacer.tick()
         self._take(pacer.steps_due(self._sim.k))
         return pacer.sleep_s(self._sim.k)
+
+    # ------------------------------------------------------------------ lockstep
+
+    def _command_publishers(self) -> dict[str, int]:
+        assert self._lockstep is not None
+        return {t: self.count_publishers(t) for t in self._lockstep.topics}
+
+    def _lockstep_turn(self) -> float:
+        """One turn of a lockstep world that waits (mode start or locked); return the sleep."""
+        lock = self._lockstep
+        assert lock is not None
+        publishers = self._command_publishers()
+        if lock.mode == 'start':
+            # The first state, once a controller is there and reads joint_states.
+            if lock.registered(publishers) and self._pub_joints.get_subscription_count() > 0:
+                self._subscribers_due = 0  # poll now: publish to everyone already matched
+                self._publish_boundaries(self._sim.k, force=True)
+                lock.wait(publishers)
+                self.get_logger().info(
+                    f'lockstep: a controller is there, the world waits for its answers from '
+                    f'step {self._sim.k} on')
+                return 0.0
+            return LOCKSTEP_POLL_S
+        verdict = lock.check(publishers)
+        if verdict.timed_out:
+            self.get_logger().warning(
+                f'lockstep: no answer from every controller within '
+                f'{lock.timeout_ns * 1e-9:g} s at step {self._sim.k} '
+                f'({lock.missing(publishers)}): running free until every controller answers a '
+                f'period again ({lock.timeouts} timeouts so far)')
+            self._halt = False
+            self.pacer.restart(self._sim.k)  # free from now, owing nothing
+            return 0.0
+        if not verdict.go:
+            return min(verdict.wait_ns * 1e-9, LOCKSTEP_POLL_S)
+        rtf = self.pacer.real_time_factor
+        now = self._now_ns()
+        if rtf > 0.0 and self._lockstep_last_ns is not None:
+            # Never faster than the real-time factor (and never catching up after a wait).
+            due = self._lockstep_last_ns + round(self.pacer.tick_period_s * 1e9)
+            if now < due:
+                lock.periods -= 1  # not taken yet: counted when it is
+                return (due - now) * 1e-9
+        self._lockstep_last_ns = now
+        self._take_period()
+        return 0.0
+
+    def _take_period(self) -> None:
+        """Take the steps to the next publish boundary (a lockstep period)."""
+        self._halt = False
+        self._run(self._n_pub - self._sim.k % self._n_pub)
+
+    def _lockstep_boundary(self) -> None:
+        """At a publish boundary of a lockstep world: wait here (locked), or lock again."""
+        lock = self._lockstep
+        assert lock is not None
+        publishers = self._command_publishers()
+        if lock.mode == 'locked':
+            lock.wait(publishers)
+            self._halt = True
+        elif lock.mode == 'free' and lock.free_boundary(publishers):
+            self._halt = True
+            self._lockstep_last_ns = None
+            self.get_logger().info(
+                f'lockstep: every controller answered again; locked from step {self._sim.k}')
+
+    def _on_step(self, request: Trigger.Request, response: Trigger.Response
+                 ) -> Trigger.Response:
+        return self._answer(lambda: self._step(response), response, 'step')
+
+    def _step(self, response: Trigger.Response) -> Trigger.Response:
+        """``~/step``: take one lockstep period now, whatever the answers."""
+        lock = self._lockstep
+        problem = None
+        if lock is None:
+            problem = 'not in lockstep (lockstep is false): the world runs on its own'
+        elif lock.mode == 'free':
+            problem = 'lockstep runs free after a timeout: the world runs on its own'
+        elif self._paused:
+            problem = 'paused'
+        elif self._sim.failure is not None:
+            problem = f'frozen until ~/reset: {self._sim.failure}'
+        if problem is not None:
+            response.success = False
+            response.message = f'step refused at step {self._sim.k}: {problem}'
+            return response
+        assert lock is not None
+        if lock.mode == 'start':
+            lock.mode = 'locked'  # its boundary waits from the step on
+        self._take_period()
+        response.success = True
+        response.message = (f'stepped to t = {self._sim.time:.6f} s (step {self._sim.k})')
+        return response
 
     def _take(self, turn: Any) -> None:
         """Take the steps of ``turn`` (a :class:`~monowheel_sim.world.pacing.Turn`)."""
@@ -314,6 +430,10 @@ class SimNode(Node):
                 self._report_failure()
                 return
             self._publish_boundaries(sim.k)
+            if self._lockstep is not None and sim.k % self._n_pub == 0:
+                self._lockstep_boundary()
+                if self._halt:
+                    break
         self._check_timeouts()
 
     def _report_failure(self) -> None:
@@ -428,8 +548,13 @@ class SimNode(Node):
         with contextlib.suppress(InboxClosedError):
             self._inbox.post(action)
 
-    def _command(self, values: dict[str, float]) -> None:
-        """Latch ``values`` (pacing thread): ``'torque'`` and/or ``'brake'`` [N m]."""
+    def _command(self, values: dict[str, float], topic: str) -> None:
+        """Latch ``values`` (pacing thread): ``'torque'`` and/or ``'brake'`` [N m].
+
+        The message on ``topic`` is an answer for lockstep, valid or not.
+        """
+        if self._lockstep is not None:
+            self._lockstep.answer(self.resolve_topic_name(topic))
         try:
             self._sim.commands(values)
         except CommandError as exc:
@@ -445,11 +570,11 @@ class SimNode(Node):
 
     def _on_torque(self, msg: Float64) -> None:
         value = msg.data
-        self._post(lambda: self._command({'torque': value}))
+        self._post(lambda: self._command({'torque': value}, 'cmd_torque'))
 
     def _on_brake(self, msg: Float64) -> None:
         value = msg.data
-        self._post(lambda: self._command({'brake': value}))
+        self._post(lambda: self._command({'brake': value}, 'cmd_brake'))
 
     def _on_couples(self, msg: JointState) -> None:
         """``cmd_couples``: engine and/or brake couple in one message, latched together."""
@@ -462,13 +587,15 @@ class SimNode(Node):
             problem = f'names must be distinct, of engine and brake, got {names!r}'
         if problem is not None:
             def reject(text: str = f'cmd_couples: {problem}; keeping the commands') -> None:
+                if self._lockstep is not None:
+                    self._lockstep.answer(self.resolve_topic_name('cmd_couples'))
                 self._sim.rejected += 1
                 self._log_rejection('cmd_couples', text)
 
             self._post(reject)
             return
         values = {COUPLE_NAMES[n]: float(e) for n, e in zip(names, effort, strict=True)}
-        self._post(lambda: self._command(values))
+        self._post(lambda: self._command(values, 'cmd_couples'))
 
     # ------------------------------------------------------------------ services
 
@@ -498,6 +625,12 @@ class SimNode(Node):
         self._totals.frame_peak = 0.0
         self._reported_failure = False
         self._schedule()
+        lock = self._lockstep
+        if lock is not None and lock.mode == 'locked' and not self._paused:
+            # Controllers answer a state at a new stamp: one period with the commands cleared
+            # (couples 0), then the world waits at its boundary for the answers to the new
+            # state.
+            self._take_period()
         response.success = True
         response.message = (f'reset to the initial state at t = {self._sim.time:.6f} s '
                             f'(step {self._sim.k}); commands cleared')

@@ -87,6 +87,10 @@ TOPICS: dict[str, str] = {
     '/clock': 'rosgraph_msgs/msg/Clock',
 }
 SETPOINT_RATE_HZ = 20.0
+#: --lockstep: the sim's lockstep_timeout_s [s of wall time]: long, so that a loaded machine
+#: never makes a run fall back to running free.
+LOCKSTEP_TIMEOUT_S = 30.0
+LOCKSTEP_SETTLE_S = 0.5
 START_TIMEOUT_S = 60.0
 
 Profile = list[tuple[float, float]]
@@ -94,6 +98,7 @@ Profile = list[tuple[float, float]]
 
 def parse_profile(text: str) -> Profile:
     """Parse ``"T:V, ..."`` (from time T [s] on, set-point V [m/s]) into sorted pairs."""
+    # Each tuple has one float per field named (mypy cannot tie the length to the names).
     return parse_schedule(text, ('TIME', 'SPEED'), 'profile item')  # type: ignore[return-value]
 
 
@@ -167,6 +172,7 @@ class RunConfig:
     supervisor: bool
     run_dir: Path
     wall_timeout: float
+    lockstep: bool = False
 
 
 def _run_ros(cfg: RunConfig, params: MonowheelParams, env: dict[str, str]) -> dict[str, Any]:
@@ -174,24 +180,34 @@ def _run_ros(cfg: RunConfig, params: MonowheelParams, env: dict[str, str]) -> di
     # rclpy reads the discovery settings from the environment at init.
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = env['ROS_AUTOMATIC_DISCOVERY_RANGE']
     os.environ['ROS_DOMAIN_ID'] = env['ROS_DOMAIN_ID']
-    from geometry_msgs.msg import Twist
+    from diagnostic_msgs.msg import DiagnosticArray
+    from geometry_msgs.msg import Twist, TwistStamped
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from rclpy.signals import SignalHandlerOptions
     from rosgraph_msgs.msg import Clock
+    from sensor_msgs.msg import JointState
     from std_srvs.srv import SetBool, Trigger
+
+    from ..nodes.interfaces import DIAGNOSTICS_TOPIC, QOS_STATE
 
     log_dir = cfg.run_dir / 'logs'
     log_dir.mkdir()
     controller_file = cfg.run_dir / 'controller.yaml'
-    options = ControllerOptions.from_mapping({'supervisor_enabled': cfg.supervisor})
+    # Lockstep: the controller matches each state with the set-point stamped like it.
+    options = ControllerOptions.from_mapping(
+        {'supervisor_enabled': cfg.supervisor, 'use_stamped_cmd_vel': cfg.lockstep,
+         'setpoint_sync': cfg.lockstep})
     controller_file.write_text(render_controller_file(params, options), encoding='utf-8')
     py = sys.executable
     sim = Child('sim_node', [py, '-m', 'monowheel_sim.nodes.sim_node', '--ros-args',
                              '--params-file', str(cfg.vehicle_file),
                              '-p', f'real_time_factor:={cfg.real_time_factor!r}',
-                             '-p', 'publish_markers:=false'], env, log_dir)
+                             '-p', 'publish_markers:=false',
+                             *(('-p', 'lockstep:=true', '-p', 'start_paused:=true',
+                                '-p', f'lockstep_timeout_s:={LOCKSTEP_TIMEOUT_S!r}')
+                               if cfg.lockstep else ())], env, log_dir)
     ctl = Child('controller_node', [py, '-m', 'monowheel_sim.nodes.controller_node',
                                     '--ros-args', '--params-file', str(controller_file)],
                 env, log_dir)
@@ -203,7 +219,8 @@ def _run_ros(cfg: RunConfig, params: MonowheelParams, env: dict[str, str]) -> di
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(node)
     facts: dict[str, Any] = {}
-    state: dict[str, Any] = {'sim_time': None, 't0': None, 'next_setpoint': 0.0}
+    state: dict[str, Any] = {'sim_time': None, 't0': None, 'next_setpoint': 0.0,
+                             'end_ns': math.inf, 'control_diagnostics': -1}
     recorder: BagRecorder | None = None
     try:
         recorder = BagRecorder(node, cfg.run_dir / 'bag', topics=list(TOPICS), clock='sim',
@@ -227,7 +244,28 @@ def _run_ros(cfg: RunConfig, params: MonowheelParams, env: dict[str, str]) -> di
                 executor.spin_once(timeout_sec=0.02)
                 recorder.take_pending()
 
-        pub = node.create_publisher(Twist, 'cmd_vel', 10)
+        pub = node.create_publisher(TwistStamped if cfg.lockstep else Twist, 'cmd_vel', 10)
+
+        def on_state(msg: JointState) -> None:
+            # Lockstep: answer every state of the run with the set-point stamped like it.
+            ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+            if ns > state['end_ns']:
+                return
+            out = TwistStamped()
+            out.header.stamp = msg.header.stamp
+            out.twist.linear.x = setpoint_at(cfg.profile, (ns - (state['t0'] or 0)) * 1e-9)
+            pub.publish(out)
+
+        def on_diagnostics(msg: DiagnosticArray) -> None:
+            # The controller's stamp is that of the newest state it has received.
+            ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+            if any(s.name.endswith('controller_node: control') for s in msg.status):
+                state['control_diagnostics'] = ns
+
+        if cfg.lockstep:
+            node.create_subscription(JointState, 'joint_states', on_state, QOS_STATE)
+            node.create_subscription(DiagnosticArray, DIAGNOSTICS_TOPIC, on_diagnostics,
+                                     QOS_STATE)
 
         def on_clock(msg: Clock) -> None:
             now = msg.clock.sec * 1_000_000_000 + msg.clock.nanosec
@@ -236,7 +274,7 @@ def _run_ros(cfg: RunConfig, params: MonowheelParams, env: dict[str, str]) -> di
             if t0 is None:
                 return
             t = (now - t0) * 1e-9
-            if t >= state['next_setpoint']:
+            if not cfg.lockstep and t >= state['next_setpoint']:
                 state['next_setpoint'] = t + 1.0 / SETPOINT_RATE_HZ
                 twist = Twist()
                 twist.linear.x = setpoint_at(cfg.profile, t)
@@ -255,22 +293,43 @@ def _run_ros(cfg: RunConfig, params: MonowheelParams, env: dict[str, str]) -> di
             return future.result()
 
         # Hold the sim until the controller is connected, then start from the initial state.
-        spin(lambda: state['sim_time'] is not None, 'waiting for /clock', START_TIMEOUT_S)
-        call(pause, SetBool.Request(data=True))
+        if not cfg.lockstep:
+            spin(lambda: state['sim_time'] is not None, 'waiting for /clock', START_TIMEOUT_S)
+            call(pause, SetBool.Request(data=True))
+        # (In lockstep the sim starts paused at step 0 and publishes nothing before it runs.)
         spin(lambda: (pub.get_subscription_count() > 0
                       and node.count_publishers('cmd_torque') > 0
-                      and node.count_subscribers('joint_states') >= 2
-                      and recorder.subscribed >= set(TOPICS)),
+                      and node.count_subscribers('joint_states') >= 2 + cfg.lockstep
+                      and recorder.subscribed >= set(TOPICS)
+                      and recorder.matched(list(TOPICS))),
              'waiting for controller_node', START_TIMEOUT_S)
-        call(reset, Trigger.Request())
-        state['t0'] = state['sim_time']
+        if cfg.lockstep:
+            # The sim's writers match the recorder's readers a moment after the readers have
+            # matched them; the sim polls its subscriber counts every 50 ms.
+            settle = time.monotonic() + LOCKSTEP_SETTLE_S
+            spin(lambda: time.monotonic() >= settle, 'letting discovery settle',
+                 START_TIMEOUT_S)
+            state['t0'] = 0
+        else:
+            call(reset, Trigger.Request())
+            state['t0'] = state['sim_time']
         recorder.enabled = True
         wall_start = time.monotonic()
         call(pause, SetBool.Request(data=False))
         end_ns = state['t0'] + round(cfg.duration * 1e9)
+        state['end_ns'] = end_ns
+        if cfg.lockstep:
+            # The set-point source answers no state after the end, so the loop stops there:
+            # once the world is past it, the controller's totals are those of the run.
+            spin(lambda: state['sim_time'] > end_ns, f'running {cfg.duration:g} s of sim time',
+                 cfg.wall_timeout)
+            facts['wall_time_s'] = time.monotonic() - wall_start
+            # Stamped after the end: published after the controller's last update of the run.
+            spin(lambda: state['control_diagnostics'] > end_ns,
+                 "waiting for the controller's final diagnostics", START_TIMEOUT_S)
         spin(lambda: state['sim_time'] >= end_ns, f'running {cfg.duration:g} s of sim time',
              cfg.wall_timeout)
-        facts['wall_time_s'] = time.monotonic() - wall_start
+        facts.setdefault('wall_time_s', time.monotonic() - wall_start)
         facts['t0_ns'] = state['t0']
     finally:
         statuses = {child.name: child.stop() for child in reversed(children)}
@@ -375,6 +434,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--out', type=Path, default=None,
                         help='run directory (new, or without a previous run\'s bag; default: '
                              'a fresh runs/<UTC time>/)')
+    parser.add_argument('--lockstep', action='store_true',
+                        help='run the loop in lockstep (sim_node lockstep, the controller\'s '
+                             'synchronous set-points, a set-point answering every state): '
+                             'two runs give the same bag and summary')
     parser.add_argument('--wall-timeout', type=float, default=300.0,
                         help='give up after this much wall time for the run [s]')
     args = parser.parse_args(argv)
@@ -409,7 +472,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     print(f'run directory: {run_dir}', flush=True)
     cfg = RunConfig(args.params, profile, args.duration, args.real_time_factor,
-                    not args.no_supervisor, run_dir, args.wall_timeout)
+                    not args.no_supervisor, run_dir, args.wall_timeout, args.lockstep)
     print(f'running {cfg.duration:g} s of sim time at {cfg.real_time_factor:g}x real time '
           f'(ROS_DOMAIN_ID={env["ROS_DOMAIN_ID"]}, supervisor '
           f'{"on" if cfg.supervisor else "OFF"}) ...', flush=True)

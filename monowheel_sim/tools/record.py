@@ -283,6 +283,15 @@ class BagRecorder:
         """The topics subscribed so far (fully qualified)."""
         return set(self._subscriptions)
 
+    def matched(self, topics: Sequence[str]) -> bool:
+        """Whether the subscription of each of ``topics`` has matched a publisher.
+
+        (Names as given to the recorder; a topic not subscribed yet is not matched.)
+        """
+        resolved = self._resolve(topics, self.node.get_namespace())
+        return all(t in self._subscriptions
+                   and self._subscriptions[t].get_publisher_count() > 0 for t in resolved)
+
     @property
     def counts(self) -> dict[str, int]:
         """Messages written per topic so far."""

@@ -60,6 +60,7 @@ COLUMNS = ('time', 'theta1', 'theta2', 'theta1_dot', 'theta2_dot', 'x', 'speed',
 
 def parse_segments(text: str) -> list[Segment]:
     """Parse ``"START:CE:CB, ..."`` into sorted (start, Ce, Cb) tuples; ValueError if bad."""
+    # Each tuple has one float per field named (mypy cannot tie the length to the names).
     return parse_schedule(text, ('START', 'CE', 'CB'), 'segment',  # type: ignore[return-value]
                           nonnegative=('CB',))
 
