@@ -13,10 +13,13 @@
 # limitations under the License.
 """controller_node in closed loop with sim_node: both as their own processes, checked from here.
 
-One sim (real-time factor 2, so the loop runs faster than real time without the batching of
-factor 0) and one controller share the namespace ``/cl``; each test sets the initial state it
-needs through the sim's ``initial_*`` parameters and ``~/reset`` (the controller sees the state
-jump and restarts, which is itself under test). Nothing here asserts on wall-clock timing.
+One sim and one controller share the namespace ``/cl``, in lockstep: the sim takes each
+publish period only once the controller has answered its state (at most at real-time factor
+2), so the loop's response does not depend on the machine's load (a starved controller is
+waited for, never outpaced). Each test sets the initial state it needs through the sim's
+``initial_*`` parameters and ``~/reset`` (the controller sees the state jump and restarts,
+which is itself under test). Nothing here asserts on wall-clock timing. (The controller
+outpaced by a free-running sim is test_supervisor_rtf.py's.)
 """
 
 from __future__ import annotations
@@ -65,13 +68,12 @@ def loop(tmp_path_factory: pytest.TempPathFactory, log_dir: Path) -> Iterator[Pr
     params_file = tmp_path_factory.mktemp('config') / 'monowheel.yaml'
     params_file.write_text(render_parameter_file(), encoding='utf-8')
     probe = Probe(DOMAIN)
-    # The sim's command timeout at 3 s of sim time (default 0.5 s, i.e. 0.25 s of wall time at
-    # factor 2): a process starved of CPU for a moment on a loaded machine must not have its
-    # command zeroed here, where what is under test is the loop's response (the timeouts have
-    # tests of their own). The controller's set-point timeout is its default (3 s).
+    # Lockstep with a long timeout: a controller starved of CPU for a moment on a loaded
+    # machine is waited for (the world never falls back to running free here). The sim's
+    # command timeout is its default: the controller answers every period.
     sim = NodeProcess(DOMAIN, params_file, namespace=NS, log_dir=log_dir,
                       params={'real_time_factor': 2.0, 'publish_markers': False,
-                              'cmd_timeout': 3.0})
+                              'lockstep': True, 'lockstep_timeout_s': 60.0})
     ctl = NodeProcess(DOMAIN, namespace=NS, log_dir=log_dir, module=CONTROLLER)
     try:
         for topic, msg_type in ((f'{NS}/joint_states', JointState),
@@ -153,8 +155,7 @@ def settled(setpoint: float, after: float, window: float = 1.5
     """``until`` for :func:`drive`: the last ``window`` s of speeds sit at ``setpoint``.
 
     At least ``after`` s of sim time from the start, every speed of the window within 0.1 m/s
-    of the set-point and their mean within 0.03 m/s. (On a loaded machine the controller may
-    coast for a moment when it falls behind: the steady state is then reached later.)
+    of the set-point and their mean within 0.03 m/s.
     """
     def check(got: list[tuple[float, float, float]]) -> bool:
         t_end = got[-1][0]
@@ -181,8 +182,7 @@ def test_speed_steps_are_reached_without_steady_error(loop: Probe) -> None:
 def test_full_brake_from_speed_stays_within_max_frame_angle(loop: Probe) -> None:
     resets_before = int(controller_diagnostics(loop)['resets_total'])
     restart_at(loop, 22.0, 0.0)
-    # Up to 40 s of sim time: the stop takes about 11 s, longer where a starved controller
-    # coasts while it is outpaced.
+    # Up to 40 s of sim time: the stop takes about 11 s.
     got = drive(loop, 0.0, 40.0, until=lambda g: g[-1][0] - g[0][0] > 6 and
                 abs(g[-1][2]) < 0.05)
     peak = max(abs(th) for _, th, _ in got)
@@ -243,12 +243,10 @@ def test_setpoint_timeout_stops_the_vehicle(loop: Probe) -> None:
     assert result[0].successful, result[0].reason
     try:
         restart_at(loop, 0.0, 5.0)
-        # Up to 30 s of sim time: on a loaded machine the controller coasts while outpaced.
         got = drive(loop, 5.0, 30.0, until=lambda g: g[-1][2] > 4.5)
         assert got[-1][2] > 4.0
         before = int(controller_diagnostics(loop)['setpoint_timeouts_total'])
-        # No more cmd_vel. (Up to 40 s of sim time: a starved controller coasts while it is
-        # outpaced, and that stop takes longer.)
+        # No more cmd_vel.
         got = drive(loop, None, 40.0, until=lambda g: g[-1][0] - g[0][0] > 3 and
                     abs(g[-1][2]) < 0.05)
         assert abs(got[-1][2]) < 0.05
