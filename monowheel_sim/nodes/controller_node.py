@@ -536,7 +536,7 @@ class ControllerNode(Node):
             problems.append(f'no cmd_vel for {o.cmd_timeout:g} s: stopping')
         if not o.supervisor_enabled:
             level = DiagnosticStatus.WARN
-            problems.append('supervisor OFF: the frame may loop')
+            problems.append('supervisor OFF: the frame may swing past horizontal or over the top')
         vehicle, vehicle_problem = self._vehicle_text()
         if vehicle_problem:
             level = DiagnosticStatus.WARN
