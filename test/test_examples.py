@@ -62,3 +62,14 @@ def test_notebook_runs_and_is_kept_without_outputs(notebook: Path, tmp_path: Pat
     assert done.returncode == 0, done.stderr
     assert int(done.stdout.split('FIGURES ')[-1]) >= 1
     assert all(p.stat().st_size > 10_000 for p in tmp_path.glob('figure_*.png'))
+
+
+def test_a_policy_runs_the_same_in_the_environment_and_against_sim_node_in_lockstep() -> None:
+    from ros_helpers import domain_id_for, ros_env
+
+    done = subprocess.run([sys.executable, str(ROOT / 'examples' / 'lockstep_policy.py'),
+                           '--periods', '300'], capture_output=True, text=True, timeout=300,
+                          env=ros_env(domain_id_for(__name__)), cwd=ROOT, check=False)
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert '300 periods (3 s)' in done.stdout
+    assert 'largest state difference 0' in done.stdout and 'bit-identical' in done.stdout

@@ -31,9 +31,9 @@ from __future__ import annotations
 
 import gymnasium as gym
 
-from .monowheel import EnvConfig, MonowheelEnv, MonowheelVectorEnv
+from .monowheel import EnvConfig, MonowheelEnv, MonowheelVectorEnv, observe
 
-__all__ = ['ENV_ID', 'EnvConfig', 'MonowheelEnv', 'MonowheelVectorEnv']
+__all__ = ['ENV_ID', 'EnvConfig', 'MonowheelEnv', 'MonowheelVectorEnv', 'observe']
 
 #: The registered id.
 ENV_ID = 'monowheel_sim/Monowheel-v0'

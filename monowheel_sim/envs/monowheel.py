@@ -60,7 +60,7 @@ from ..model import MonowheelModel, MonowheelParams, cruise
 from ..model.batch import BatchModel, simulate_batch
 from ..model.integrator import advance
 
-__all__ = ['EnvConfig', 'MonowheelEnv', 'MonowheelVectorEnv']
+__all__ = ['EnvConfig', 'MonowheelEnv', 'MonowheelVectorEnv', 'observe']
 
 Array = npt.NDArray[np.float64]
 
@@ -156,6 +156,17 @@ def _reward(cfg: EnvConfig, v: Any, target: Any, ce: Any, cb: Any, ce_max: Any, 
                                   + cfg.brake_weight * (b * b))
 
 
+def observe(params: MonowheelParams, state: Sequence[float], target: float) -> Array:
+    """Return the observation (psi, theta1_dot, v, v_ref) of a state, as a step returns it.
+
+    ``state`` is (theta1, theta2, theta1_dot, theta2_dot) [rad, rad/s], ``target`` the target
+    speed [m/s]. Also for a state that came from elsewhere, e.g. sim_node's ``joint_states``
+    in lockstep, so that a policy sees the same observation in both worlds.
+    """
+    th1, _, w1, w2 = state
+    return np.array([_frame_angle(params, th1), w1, params.wheel_radius * w2, target])
+
+
 def _start(p: MonowheelParams, speed: float) -> tuple[float, float, float, float]:
     theta1 = cruise(p, speed).theta1 if speed > 0.0 else 0.5 * math.pi - p.body_cog_angle
     return (theta1, 0.0, 0.0, speed / p.wheel_radius)
@@ -194,9 +205,12 @@ class MonowheelEnv(gym.Env[Any, Any]):
         self._periods = 0
 
     def _observe(self) -> Array:
-        p = self.config.params
-        th1, _, w1, w2 = self._state
-        return np.array([_frame_angle(p, th1), w1, p.wheel_radius * w2, self._target])
+        return observe(self.config.params, self._state, self._target)
+
+    @property
+    def state(self) -> tuple[float, float, float, float]:
+        """The vehicle's state (theta1, theta2, theta1_dot, theta2_dot) [rad, rad/s] now."""
+        return self._state
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
               ) -> tuple[Array, dict[str, Any]]:
