@@ -36,6 +36,10 @@ in ``docs/ros_interfaces.md``; in short:
   different topics, take effect at the same step.
   ``real_time_factor`` = 0: publish periods run back to back; what arrived takes effect at the
   next publish boundary. ``cmd_couples`` sets both couples at one step whatever the rate.
+* ``lockstep``: the world takes one publish period at a time, each once every publisher of a
+  command topic has answered the state that began it (:mod:`monowheel_sim.world.lockstep`),
+  or on ``~/step``; after ``lockstep_timeout_s`` of wall time without every answer it runs
+  free (paced as above) until a period is answered in full again.
 * With the same commands taking effect at the same steps the trajectory is bit-identical to
   :func:`monowheel_sim.model.simulate` at any real-time factor. ``/diagnostics`` (absolute,
   statuses named ``<node's full name>: <task>``) reports the step at which the latest command
