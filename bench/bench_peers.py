@@ -15,7 +15,9 @@
 
 One vehicle, one manoeuvre, four methods in one run:
 
-1. our scalar RK4 core (``monowheel_sim.model.simulate`` / ``advance``), dt = 1 ms;
+1. our scalar RK4 core (``monowheel_sim.model.simulate`` / ``advance``), dt = 1 ms, and the
+   same step compiled (``monowheel_sim.model.batch.CompiledVehicle``, as MonowheelEnv steps),
+   one step per call and one 10 ms period per call;
 2. our batch integrator (``monowheel_sim.model.batch.simulate_batch``) for N identical copies
    of the vehicle, dt = 1 ms (the first call is timed separately: it may JIT-compile);
 3. scipy ``solve_ivp(method='DOP853')`` on our equations of motion
@@ -35,10 +37,11 @@ One vehicle, one manoeuvre, four methods in one run:
 
 The vehicle (the same for all four methods, so that the errors compare like with like) is the
 default vehicle with the terms MuJoCo cannot express set to zero: pinion_inertia =
-engine_inertia = 0 (rotors geared to frame and wheel), rolling_resistance_length = 0 (Crr =
-s * Fy) and air_drag_coefficient = 0 (quadratic drag). Bearing damping (0.5 N m s/rad) is kept:
-it is a joint damping in MuJoCo. With s = 0 and no brake there is no Coulomb element, so the
-equations are smooth and solve_ivp needs no event handling.
+engine_inertia = 0 (rotors geared to frame and wheel), rolling_resistance_length = 0 (Crr = s *
+Fy) and air_drag_coefficient = 0 (quadratic drag); and drivetrain_efficiency = 1 (a MuJoCo
+motor's gear is lossless; the default 0.95 made the sign check below differ by 5 %). Bearing
+damping (0.5 N m s/rad) is kept: it is a joint damping in MuJoCo. With s = 0 and no brake there
+is no Coulomb element, so the equations are smooth and solve_ivp needs no event handling.
 
 The manoeuvre keeps the wheel rolling: start at 2 m/s with the frame hanging at rest, engine
 couple 2 N m for the first 40 % of the run, -1 N m until 70 %, then 0 (4 s / 3 s / 3 s for the
@@ -83,6 +86,7 @@ from monowheel_sim.model import (
     limit_couples,
     simulate,
 )
+from monowheel_sim.model.batch import CompiledVehicle
 
 Array = npt.NDArray[np.floating[Any]]
 
@@ -102,9 +106,13 @@ PHASES: tuple[tuple[float, float], ...] = ((0.0, 2.0), (0.4, -1.0), (0.7, 0.0))
 
 
 def bench_vehicle() -> MonowheelParams:
-    """Return the benchmark vehicle: defaults, with the terms MuJoCo cannot express set to zero."""
+    """Return the benchmark vehicle: defaults, with the terms MuJoCo cannot express set to zero.
+
+    And a lossless drivetrain (drivetrain_efficiency = 1): a MuJoCo motor's gear has no loss.
+    """
     return dataclasses.replace(MonowheelParams(), pinion_inertia=0.0, engine_inertia=0.0,
-                               rolling_resistance_length=0.0, air_drag_coefficient=0.0)
+                               rolling_resistance_length=0.0, air_drag_coefficient=0.0,
+                               drivetrain_efficiency=1.0)
 
 
 @dataclass(frozen=True)
@@ -326,6 +334,25 @@ def run_scalar(model: MonowheelModel, man: Manoeuvre, x0: Sequence[float], repea
     rows = [Row('our RK4, scalar `advance` loop', t_adv.text(), err, t_adv.best),
             Row('our RK4, scalar `simulate()` (records every step)', t_sim.text(), err,
                 t_sim.best)]
+    # The same step compiled (CompiledVehicle: what MonowheelEnv steps with), one step per
+    # call and one 10 ms control period (10 steps, the couple held) per call.
+    vehicle = CompiledVehicle(model)
+    vehicle.run(x0, 0.0, 0.0, DT, 1)  # compiles, or loads the cache: not timed
+    for per_call, label in ((1, 'one step per call'), (10, 'a 10 ms period per call')):
+        costs = []
+        diff = 0.0
+        for _ in range(repeats):
+            xs = np.asarray(x0, dtype=float)
+            t0 = time.perf_counter()
+            for k in range(0, n, per_call):
+                xs = vehicle.run(xs, ces[k], 0.0, DT, per_call)[-1]
+            costs.append((time.perf_counter() - t0) / n)
+            diff = max(diff, float(np.max(np.abs(xs - result.state[-1]))))
+        t_c = timing(costs)
+        print(f'  compiled, {label}: {t_c.text()} per step (final state differs from '
+              f'simulate() by {diff:.1e})')
+        rows.append(Row(f'our RK4 compiled (`CompiledVehicle.run`), {label}', t_c.text(), err,
+                        t_c.best))
     return rows, err, traj
 
 
@@ -782,6 +809,16 @@ def summary(rows: list[Row], rk4: Errors, t_ours: float, t_mj: float | None,
               f'= {_ratio(t_mj, t_ours)} | {ok} |')
     else:
         print('| single-vehicle step faster than MuJoCo RK4 via Python | MuJoCo skipped | - |')
+    # Issue 15: the compiled single-vehicle step against MuJoCo's Euler, both one step per call.
+    compiled = next((r.us for r in rows if r.method.startswith('our RK4 compiled')
+                     and r.method.endswith('one step per call')), None)
+    euler = next((r.us for r in rows if r.method.startswith('MuJoCo Euler')
+                  and r.method.endswith('from Python')), None)
+    if compiled is not None and euler is not None:
+        ok = 'met' if compiled <= euler else 'NOT met'
+        print(f'| (issue 15) compiled single-vehicle step no slower than MuJoCo Euler `mj_step` '
+              f'via Python, one step per call | ours {compiled:.2f} us (`CompiledVehicle.run`), '
+              f'MuJoCo Euler {euler:.2f} us: MuJoCo/ours = {_ratio(euler, compiled)} | {ok} |')
     for name, e in mj_errs.items():
         ratios = (e.theta1 / rk4.theta1, e.speed / rk4.speed, e.position / rk4.position)
         ok = 'met' if min(ratios) >= 1e4 else 'NOT met'

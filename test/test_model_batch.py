@@ -210,3 +210,40 @@ def test_engine_speed_and_limits_match_the_scalar_model(variant):
         model = MonowheelModel(p, variant)
         assert speed[i] == model.engine_speed(x[i])
         assert (ce[i], cb[i]) == limit_couples(p, 9.0, 700.0, model.engine_speed(x[i]))
+
+
+@pytest.mark.parametrize('variant', ['full', 'paper', 'printed'])
+def test_the_compiled_vehicle_is_the_scalar_step_bit_for_bit(variant):
+    """Stops, brake locks and the powertrain's events: CompiledVehicle.run == advance()."""
+    from monowheel_sim.model import compiled
+    from monowheel_sim.model.batch import CompiledVehicle, _steps_one
+    from monowheel_sim.model.integrator import advance
+
+    base = dataclasses.replace(P, **CURVE)
+    for p in (P, dataclasses.replace(base, drivetrain_efficiency=0.8, max_engine_speed=150.0)):
+        model = MonowheelModel(p, variant)
+        vehicle = CompiledVehicle(model)
+        for x0 in ((0.0, 0.0, 0.0, 0.0), (0.1, 0.0, 0.0, 1.0), (0.2, 1.0, 0.3, 0.3),
+                   (0.0, 0.0, 0.0, -1.0)):
+            x = x0
+            for k in range(30):  # 30 periods of 10 steps, the couples changing between them
+                ce, cb = _engine_hard(k * 0.1), _brake(k * 0.1)
+                got = vehicle.run(x, ce, cb, 0.01, 10)
+                for row in got:
+                    x = advance(model, x, ce, cb, 0.01)
+                    assert tuple(row) == x, (variant, x0, k)
+    assert _steps_one.compiled == compiled.AVAILABLE
+
+
+def test_the_compiled_vehicle_refuses_bad_inputs():
+    from monowheel_sim.model.batch import CompiledVehicle
+
+    vehicle = CompiledVehicle(MonowheelModel(P))
+    for args in (((0.0, 0.0, 0.0, math.nan), 1.0, 0.0, 1e-3, 1),
+                 ((0.0, 0.0, 0.0, 0.0), math.inf, 0.0, 1e-3, 1),
+                 ((0.0, 0.0, 0.0, 0.0), 1.0, -1.0, 1e-3, 1),
+                 ((0.0, 0.0, 0.0, 0.0), 1.0, 0.0, 0.0, 1),
+                 ((0.0, 0.0, 0.0, 0.0), 1.0, 0.0, 1e-3, 0),
+                 ((0.0, 0.0, 0.0), 1.0, 0.0, 1e-3, 1)):
+        with pytest.raises(InputError, match='steps >= 1: got'):
+            vehicle.run(*args)

@@ -18,7 +18,7 @@ Importing this package registers the id with Gymnasium, so::
     import gymnasium as gym
     import monowheel_sim.envs  # noqa: F401 (registers the environments)
 
-    env = gym.make('monowheel_sim/Monowheel-v0')                       # the scalar model
+    env = gym.make('monowheel_sim/Monowheel-v0')                       # one vehicle, compiled
     envs = gym.make_vec('monowheel_sim/Monowheel-v0', num_envs=64,
                         vectorization_mode='vector_entry_point')       # the batch integrator
 

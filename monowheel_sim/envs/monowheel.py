@@ -13,8 +13,9 @@
 # limitations under the License.
 """Gymnasium environments on the model core: speed tracking within the rider-safety limit.
 
-``MonowheelEnv`` (one vehicle, the scalar model) and ``MonowheelVectorEnv`` (N vehicles, any
-mix of parameters, the compiled batch integrator) run the same physics: a step of either is one
+``MonowheelEnv`` (one vehicle, the scalar model's step compiled:
+:class:`~monowheel_sim.model.batch.CompiledVehicle`) and ``MonowheelVectorEnv`` (N vehicles,
+any mix of parameters, the compiled batch integrator) run the same physics: a step of either is one
 control period of ``control_period`` [s], the action held over it as the request, integrated in
 ``control_period / dt`` fixed RK4 steps with the vehicle's limits and its stick/slip and envelope
 events inside each step, exactly as :func:`~monowheel_sim.model.simulate` does (the
@@ -57,8 +58,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ..model import MonowheelModel, MonowheelParams, cruise
-from ..model.batch import BatchModel, simulate_batch
-from ..model.integrator import advance
+from ..model.batch import BatchModel, CompiledVehicle, simulate_batch
 
 __all__ = ['EnvConfig', 'MonowheelEnv', 'MonowheelVectorEnv', 'observe']
 
@@ -187,7 +187,7 @@ def _draw(rng: np.random.Generator, cfg: EnvConfig, options: dict[str, Any] | No
 
 
 class MonowheelEnv(gym.Env[Any, Any]):
-    """One monowheel on the scalar model (see the module docstring)."""
+    """One monowheel, the scalar model's step compiled (see the module docstring)."""
 
     metadata: dict[str, Any] = {'render_modes': []}  # noqa: RUF012 (gymnasium's convention)
 
@@ -196,6 +196,7 @@ class MonowheelEnv(gym.Env[Any, Any]):
         cfg = config if config is not None else EnvConfig(**overrides)
         self.config = cfg
         self.model = MonowheelModel(cfg.params)
+        self._vehicle = CompiledVehicle(self.model)  # the scalar step, compiled
         actions = _action_space(cfg.params)
         self._low, self._high = actions.low, actions.high
         self.action_space = actions
@@ -226,12 +227,13 @@ class MonowheelEnv(gym.Env[Any, Any]):
         cfg, p = self.config, self.config.params
         ce, cb = _clip(action, self._low, self._high)
         ce, cb = float(ce), float(cb)
-        x = self._state
-        terminated = False
-        for _ in range(cfg.steps_per_period):
-            x = advance(self.model, x, ce, cb, cfg.dt)
-            if abs(_frame_angle(p, x[0])) > cfg.max_frame_angle:
-                terminated = True
+        states = self._vehicle.run(self._state, ce, cb, cfg.dt, cfg.steps_per_period)
+        # The frame angle after every physics step, as the vector environment computes it.
+        psi = np.remainder(p.body_cog_angle + states[:, 0] - 0.5 * math.pi + math.pi,
+                           2.0 * math.pi) - math.pi
+        terminated = bool(np.any(np.abs(psi) > cfg.max_frame_angle))
+        x = (float(states[-1, 0]), float(states[-1, 1]), float(states[-1, 2]),
+             float(states[-1, 3]))
         self._state = x
         self._periods += 1
         v = p.wheel_radius * x[3]

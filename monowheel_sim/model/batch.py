@@ -42,7 +42,7 @@ from .integrator import advance_vehicle
 from .monowheel import MonowheelModel
 from .params import MonowheelParams
 
-__all__ = ['BatchModel', 'BatchResult', 'limit_couples_batch', 'simulate_batch']
+__all__ = ['BatchModel', 'BatchResult', 'CompiledVehicle', 'limit_couples_batch', 'simulate_batch']
 
 Array = npt.NDArray[np.float64]
 
@@ -243,11 +243,63 @@ def _limit_all(printed: bool, coefficients: Array, ce: Array, cb: Array, speed: 
         out[0, i], out[1, i] = limit_values(c, ce[i], cb[i], speed[i])
 
 
+def _steps_one(full: bool, printed: bool, limited: bool, row: Array, x: Array, ce: float,
+               cb: float, dt: float, out: Array) -> None:
+    """Advance one vehicle ``out.shape[0]`` steps, couples held; out[k] = state after k + 1."""
+    c = _vehicle(full, printed, limited, row)
+    s = (x[0], x[1], x[2], x[3])
+    for k in range(out.shape[0]):
+        s = advance_vehicle(c, s, ce, cb, dt)
+        for q in range(4):
+            out[k, q] = s[q]
+
+
 # The kernels replace their Python functions (same names, so the compiled code finds them).
 # A Kernel is called like the function it wraps, but it is another type to mypy: hence the
 # ignores.
 _run = Kernel(_run, helpers=(_vehicle,))  # type: ignore[assignment]
 _limit_all = Kernel(_limit_all, helpers=(_vehicle,))  # type: ignore[assignment]
+_steps_one = Kernel(_steps_one, helpers=(_vehicle,), parallel=False)  # type: ignore[assignment]
+
+
+class CompiledVehicle:
+    """One vehicle's steps, compiled: the scalar model's own step, at a fraction of its cost.
+
+    The step is :func:`~monowheel_sim.model.integrator.advance_vehicle` compiled by numba, as
+    in the batch, for one vehicle and without the batch's set-up: one call takes ``steps``
+    fixed steps with the couples held and returns every state. Bit for bit what the scalar
+    model's :func:`~monowheel_sim.model.integrator.advance` gives
+    (``test/test_model_batch.py``); without numba it runs that same code in CPython. The
+    first call compiles (or loads the cache, :func:`~monowheel_sim.model.compiled.cache_dir`).
+    """
+
+    def __init__(self, model: MonowheelModel) -> None:
+        """Compile (on first use) the steps of ``model`` (its vehicle, variant and limits)."""
+        c = model.c
+        self.model = model
+        self._full, self._printed, self._limited = bool(c.full), bool(c.printed), bool(c.limited)
+        self._row = np.array(c[2:], dtype=float)  # as a row of BatchModel's table
+
+    def run(self, state: npt.ArrayLike, engine_torque: float, brake_torque: float, dt: float,
+            steps: int) -> Array:
+        """Return the states (steps, 4) [rad, rad/s] after each of ``steps`` steps of ``dt``.
+
+        ``engine_torque`` and ``brake_torque`` [N m] are the requests held over every step
+        (the vehicle's limits act inside each, as in the scalar model). Raises
+        :class:`~monowheel_sim.model.InputError` for a non-finite input, a negative brake,
+        ``dt <= 0`` or ``steps < 1``.
+        """
+        x = np.asarray(state, dtype=np.float64)
+        ce, cb, h = float(engine_torque), float(brake_torque), float(dt)
+        if (x.shape != (4,) or not np.isfinite(x).all() or not math.isfinite(ce)
+                or not math.isfinite(cb) or cb < 0.0 or not (h > 0.0 and math.isfinite(h))
+                or steps < 1):
+            msg = (f'state (4 finite values), couples (finite, brake >= 0), dt > 0 and '
+                   f'steps >= 1: got {x.tolist()!r}, {ce!r}, {cb!r}, {h!r}, {steps!r}')
+            raise InputError(msg)
+        out = np.empty((int(steps), 4))
+        _steps_one(self._full, self._printed, self._limited, self._row, x, ce, cb, h, out)
+        return out
 
 
 def limit_couples_batch(model: BatchModel, engine_torque: npt.ArrayLike,

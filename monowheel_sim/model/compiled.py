@@ -93,12 +93,17 @@ class Kernel:
     """A function compiled by numba on its first call (if numba is installed).
 
     ``helpers`` are the functions of the kernel's own module that it calls. No fast-math:
-    the compiled code does the scalar model's IEEE operations in the same order.
+    the compiled code does the scalar model's IEEE operations in the same order. ``parallel``
+    compiles its ``prange`` loops as numba's parallel loops (a kernel over many vehicles);
+    without it a call costs no thread start-up (a kernel of one vehicle).
     """
 
-    def __init__(self, fn: Callable[..., None], helpers: Iterable[Callable[..., Any]] = ()):
+    def __init__(self, fn: Callable[..., None], helpers: Iterable[Callable[..., Any]] = (),
+                 *, parallel: bool = True) -> None:
+        """Wrap ``fn``; nothing is compiled before the first call."""
         self.python = fn
         self._helpers = tuple(helpers)
+        self._parallel = parallel
         self._compiled: Callable[..., None] | None = None
 
     @property
@@ -149,7 +154,9 @@ class Kernel:
         saved = config.CACHE_DIR
         config.CACHE_DIR = str(cache_dir(self.python))
         try:
-            return numba.njit(parallel=True, cache=True)(source)
+            compiled: Callable[..., None] = numba.njit(parallel=self._parallel,
+                                                       cache=True)(source)
+            return compiled
         finally:
             config.CACHE_DIR = saved
 
