@@ -51,6 +51,7 @@
   <test_depend>python3-sympy</test_depend>
   <test_depend>python3-control-pip</test_depend>
   <test_depend>python3-gymnasium-pip</test_depend>
+  <test_depend>python3-distributed-pip</test_depend>
   <test_depend>python3-mcap-ros2-support-pip</test_depend>
   <test_depend>ament_copyright</test_depend>
   <test_depend>ament_flake8</test_depend>

@@ -70,6 +70,8 @@ extras_require = {
     'control': ['control'],
     # The Gymnasium environments (monowheel_sim.envs).
     'gym': ['gymnasium'],
+    # Sweeps and Monte Carlo over a Dask cluster (monowheel_sim.model.distributed).
+    'dask': ['distributed'],
     # The test suite and the linters.
     'dev': ['pytest', 'sympy', 'ruff', 'mypy'],
 }

@@ -62,3 +62,15 @@ python3-gymnasium-pip:
   osx:
     pip:
       packages: [gymnasium]
+# Dask distributed (https://distributed.dask.org), for monowheel_sim.model.distributed (the
+# [dask] extra) and its tests: on PyPI as `distributed` (it brings dask).
+python3-distributed-pip:
+  debian:
+    pip:
+      packages: [distributed]
+  ubuntu:
+    pip:
+      packages: [distributed]
+  osx:
+    pip:
+      packages: [distributed]

@@ -47,3 +47,12 @@ def test_bench_peers_runs_without_mujoco():
 def test_bench_envs_runs():
     out = _run('bench_envs.py', '--steps', '20', '--sizes', '4', '--repeats', '1')
     assert 'MonowheelVectorEnv, 4 vehicles' in out and 'CartPole-v1' in out
+
+
+def test_bench_distributed_runs():
+    # A LocalCluster of worker processes, bound to 127.0.0.1 (the suite runs in a private
+    # network namespace).
+    out = _run('bench_distributed.py', '--vehicles', '8', '--duration', '0.01', '--workers',
+               '1', '--tasks', '4')
+    assert 'LocalCluster, 1 worker process, 4 tasks' in out and 'bit for bit' in out
+    assert 'overhead per task (4 tasks' in out

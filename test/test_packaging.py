@@ -60,6 +60,7 @@ MODULE_TO_ROSDEP = {
     'PIL': 'python3-pil',  # Pillow: plot --animate writes GIFs through matplotlib's PillowWriter
     'control': 'python3-control-pip',  # python-control (the [control] extra)
     'gymnasium': 'python3-gymnasium-pip',  # the [gym] extra
+    'dask': 'python3-distributed-pip',  # Dask distributed (the [dask] extra)
     'rosbags': 'python3-rosbags-pip',
     'mcap': 'python3-mcap-pip',
     'mcap_ros2': 'python3-mcap-ros2-support-pip',  # the schema test of test_demo
@@ -98,6 +99,7 @@ ROSDEP_TO_PYPI = {
     'python3-pil': 'pillow',
     'python3-control-pip': 'control',
     'python3-gymnasium-pip': 'gymnasium',
+    'python3-distributed-pip': 'distributed',
     'python3-rosbags-pip': 'rosbags',
     'python3-mcap-pip': 'mcap',
     'python3-mcap-ros2-support-pip': 'mcap-ros2-support',
@@ -212,6 +214,7 @@ def test_package_xml_is_format_3_ament_python():
 OPTIONAL_IMPORTS_BY_EXTRA = {
     'control': ('control', 'control'),  # monowheel_sim.model.iosystem.nonlinear_system
     'gym': ('gymnasium', 'gymnasium'),  # monowheel_sim.envs, imported by its users only
+    'dask': ('dask', 'distributed'),  # monowheel_sim.model.distributed, inside its functions
 }
 
 
@@ -337,6 +340,7 @@ def test_keys_that_rosdistro_lacks_are_defined_in_the_package_rosdep_source():
     assert local['python3-mcap-pip']['ubuntu']['pip']['packages'] == ['mcap']
     assert local['python3-control-pip']['ubuntu']['pip']['packages'] == ['control']
     assert local['python3-gymnasium-pip']['ubuntu']['pip']['packages'] == ['gymnasium']
+    assert local['python3-distributed-pip']['ubuntu']['pip']['packages'] == ['distributed']
     assert local['python3-mcap-ros2-support-pip']['ubuntu']['pip']['packages'] == [
         'mcap-ros2-support']
     assert 'python3-mcap-pip' in (ROOT / 'package.xml').read_text(encoding='utf-8')
@@ -368,7 +372,7 @@ def test_pip_requirements_agree_with_package_xml():
         assert extras[extra] == {n for n in listed if n.startswith('ros-')}, extra
     # Each extra's requirements are pinned in the venv's requirements (installable together).
     pins = pinned_requirements('kilted')
-    for name in ('ros', 'batch', 'control', 'gym', 'dev'):
+    for name in ('ros', 'batch', 'control', 'gym', 'dask', 'dev'):
         assert {n for n in extras[name]} <= {normalise(p) for p in pins}, name
 
 

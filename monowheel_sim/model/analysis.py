@@ -37,7 +37,7 @@ from typing import Literal
 import numpy as np
 import numpy.typing as npt
 
-from .batch import BatchModel, simulate_batch
+from .batch import BatchModel, BatchResult, simulate_batch
 from .errors import ParameterError
 from .monowheel import MonowheelModel
 from .params import MonowheelParams
@@ -307,14 +307,17 @@ class ManoeuvreMap:
 def manoeuvre_map(base: MonowheelParams, x_name: str, xs: npt.ArrayLike, y_name: str,
                   ys: npt.ArrayLike, *, engine_torque: float = 3.0, launch: float = 6.0,
                   brake_torque: float = 40.0, duration: float = 10.0,
-                  dt: float = 1e-3) -> ManoeuvreMap:
+                  dt: float = 1e-3,
+                  simulate: Callable[..., BatchResult] = simulate_batch) -> ManoeuvreMap:
     """Simulate every vehicle of the grid through a launch and a stop (one batch run).
 
     From rest with the frame hanging: a step of ``engine_torque`` [N m] held for ``launch``
     [s], then the engine off and ``brake_torque`` [N m] until ``duration`` [s], both within
     each vehicle's actuator limits. (The default vehicle reaches 7.5 m/s; its frame tilts
     46 deg forward and swings 51 deg back.) ``xs`` and ``ys`` are values of two
-    :class:`MonowheelParams` fields.
+    :class:`MonowheelParams` fields. ``simulate`` runs the batch: :func:`~.batch.simulate_batch`,
+    or one with its signature, such as
+    ``functools.partial(distributed.simulate_distributed, client=c)`` over a Dask cluster.
     """
     xs, ys = np.asarray(xs, dtype=float), np.asarray(ys, dtype=float)
     fields = base.to_dict()
@@ -331,7 +334,7 @@ def manoeuvre_map(base: MonowheelParams, x_name: str, xs: npt.ArrayLike, y_name:
     backward = np.full((ys.size, xs.size), np.nan)
     if vehicles:
         batch = BatchModel(vehicles)
-        run = simulate_batch(
+        run = simulate(
             batch, duration, dt=dt, every=max(1, math.ceil(duration / dt)),
             engine_torque=lambda t: engine_torque if t < launch else 0.0,
             brake_torque=lambda t: 0.0 if t < launch else brake_torque)

@@ -19,16 +19,25 @@ the engine's envelope, every overturn limit with its definition (an engine step 
 brake that swing the frame past horizontal and over the top, the couple held at constant
 speed, the saddle-node limit, the ramps the envelope lets through), the friction and lift-off
 limits, and maps over two design parameters. No ROS.
+
+``--workers N`` (a LocalCluster on this machine, bound to 127.0.0.1) or ``--scheduler
+ADDRESS`` (an existing Dask cluster) runs the map's batch over Dask, with the same result.
+``--monte-carlo "NAME=KIND:A:B, ..."`` instead estimates the probability that a brake from
+``--speed`` swings the frame beyond ``--criterion`` (over the top by default: the rider loops)
+for vehicles drawn from those distributions, and writes ``monte_carlo.md``.
 """
 
 from __future__ import annotations
 
 import argparse
-from collections.abc import Sequence
+from collections.abc import Callable, Iterator, Sequence
+import contextlib
+from functools import partial
 import math
 from pathlib import Path
 import sys
 import time
+from typing import Any
 
 import numpy as np
 
@@ -38,6 +47,7 @@ from ..model import (
     ParameterError,
     constant_speed_limit,
     cruise,
+    distributed,
     overturn_limit,
     paper_min_cruise_torque,
     top_speed,
@@ -53,6 +63,7 @@ from ..model.analysis import (
     saddle_node_ramp,
     step_overturn_limit,
 )
+from ..model.batch import BatchResult, simulate_batch
 from ..model.powertrain import braking_bound, drive_bound
 
 __all__ = ['main', 'write_report']
@@ -142,7 +153,8 @@ def _figures(p: MonowheelParams, out: Path, v_top: float, sweep: tuple[str, str]
 
 
 def _manoeuvre_figure(p: MonowheelParams, out: Path, sweep: tuple[str, str],
-                      grid: int) -> tuple[ManoeuvreMap, float]:
+                      grid: int, simulate: Callable[..., BatchResult] = simulate_batch
+                      ) -> tuple[ManoeuvreMap, float]:
     """Simulate the launch-and-stop map (batch) and write manoeuvre_map.png."""
     import matplotlib
 
@@ -153,7 +165,7 @@ def _manoeuvre_figure(p: MonowheelParams, out: Path, sweep: tuple[str, str],
     x0, y0 = getattr(p, x_name), getattr(p, y_name)
     start = time.perf_counter()
     result = manoeuvre_map(p, x_name, np.linspace(0.5 * x0, 1.5 * x0, grid),
-                           y_name, np.linspace(0.5 * y0, 1.5 * y0, grid))
+                           y_name, np.linspace(0.5 * y0, 1.5 * y0, grid), simulate=simulate)
     seconds = time.perf_counter() - start
     fig, axes = plt.subplots(1, 2, figsize=(11, 5), sharey=True)
     for ax, values, title in ((axes[0], result.forward, 'launch: peak forward tilt'),
@@ -183,8 +195,12 @@ def _fmt(value: float, unit: str, digits: int = 3) -> str:
 
 def write_report(p: MonowheelParams, out: Path, *, name: str,
                  sweep: tuple[str, str] = ('body_cog_distance', 'gear_ratio'),
-                 rounds: int = 3, grid: int = 41) -> Path:
-    """Compute the analyses for vehicle ``p`` and write ``out/report.md`` with its figures."""
+                 rounds: int = 3, grid: int = 41,
+                 simulate: Callable[..., BatchResult] = simulate_batch) -> Path:
+    """Compute the analyses for vehicle ``p`` and write ``out/report.md`` with its figures.
+
+    ``simulate`` runs the manoeuvre map's batch (e.g. over a Dask cluster).
+    """
     out.mkdir(parents=True, exist_ok=True)
     v_top, v_top_paper = top_speed(p), top_speed(p, 'paper')
     unlimited = MonowheelParams(**{**p.to_dict(), 'max_engine_speed': 1e9})
@@ -200,7 +216,7 @@ def write_report(p: MonowheelParams, out: Path, *, name: str,
     held = [constant_speed_limit(p, v) for v in (0.0, 0.5 * v_top, v_top)]
     friction = friction_limits(p)
     figures = _figures(p, out, v_top, sweep)
-    manoeuvre, manoeuvre_seconds = _manoeuvre_figure(p, out, sweep, grid)
+    manoeuvre, manoeuvre_seconds = _manoeuvre_figure(p, out, sweep, grid, simulate)
     figures.append('manoeuvre_map.png')
     me = int(np.argmin(np.abs(manoeuvre.xs - getattr(p, sweep[0]))))
     my = int(np.argmin(np.abs(manoeuvre.ys - getattr(p, sweep[1]))))
@@ -345,6 +361,77 @@ def _check_writable(folder: Path) -> None:
         raise ValueError(msg) from None
 
 
+@contextlib.contextmanager
+def _dask(args: argparse.Namespace) -> Iterator[Any]:
+    """Yield the Dask client that ``--workers`` or ``--scheduler`` asks for (None: none)."""
+    if args.workers is None and args.scheduler is None:
+        yield None
+        return
+    if args.workers is not None:
+        client = distributed.local_client(args.workers)
+    else:
+        from dask.distributed import Client
+
+        client = Client(args.scheduler, timeout=30)
+    try:
+        yield client
+    finally:
+        cluster = client.cluster if args.workers is not None else None
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def _monte_carlo(args: argparse.Namespace) -> int:
+    """Run ``analyze --monte-carlo``: print the estimate and write monte_carlo.md."""
+    try:
+        p = load_vehicle(args.params, args.node_name) if args.params else MonowheelParams()
+        spread = distributed.parse_distributions(args.monte_carlo)
+        if args.samples < 1:
+            raise ValueError(f'--samples: must be >= 1, got {args.samples}')
+        if not (math.isfinite(args.speed) and args.speed >= 0.0):
+            raise ValueError(f'--speed: must be finite and >= 0 m/s, got {args.speed!r}')
+        if args.brake_torque is not None and not (math.isfinite(args.brake_torque)
+                                                  and args.brake_torque >= 0.0):
+            raise ValueError(f'--brake-torque: must be finite and >= 0 N m, got '
+                             f'{args.brake_torque!r}')
+        _check_writable(args.out)
+    except (ParameterError, ValueError) as exc:
+        print(f'analyze: error: {exc}', file=sys.stderr)
+        return 2
+    start = time.perf_counter()
+    with _dask(args) as client:
+        r = distributed.brake_loop_probability(
+            p, spread, samples=args.samples, seed=args.seed, speed=args.speed,
+            brake_torque=args.brake_torque, criterion=args.criterion, client=client)
+    seconds = time.perf_counter() - start
+    brake = ('each vehicle\'s max_brake_torque' if args.brake_torque is None
+             else f'{args.brake_torque:g} N m')
+    lines = [
+        f'# Monte Carlo: a brake from {args.speed:g} m/s, frame {args.criterion}', '',
+        f'Vehicle: {args.params or "default vehicle"}, with {args.monte_carlo} '
+        f'({args.samples} draws, seed {args.seed}); brake: {brake}, held 4 s, from a roll '
+        'with the frame hanging; within each vehicle\'s actuator limits.', '',
+        f'- frame {args.criterion}: **{r.hits} of {r.n}** vehicles, probability '
+        f'{r.probability:.4f}, 95 % Wilson interval [{r.low:.4f}, {r.high:.4f}]',
+        f'- draws the model refuses (an invalid parameter combination), left out: {r.invalid}',
+        f'- computed in {seconds:.1f} s'
+        + ('' if args.workers is None and args.scheduler is None else
+           f' on Dask ({args.scheduler or f"{args.workers} local workers"})'), '',
+        'Criteria: past horizontal = the frame beyond pi/2 from hanging (its CoG above the '
+        'axle); over the top = beyond pi (the frame goes round: the rider loops).', '']
+    try:
+        args.out.mkdir(parents=True, exist_ok=True)
+        (args.out / 'monte_carlo.md').write_text('\n'.join(lines), encoding='utf-8')
+    except OSError as exc:
+        print(f'analyze: error: writing {args.out / "monte_carlo.md"} failed: '
+              f'{exc.strerror or exc}', file=sys.stderr)
+        return 1
+    print(lines[4])
+    print(f'wrote {args.out / "monte_carlo.md"}')
+    return 0
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the CLI; returns the exit status (2 for bad arguments or parameters)."""
     parser = argparse.ArgumentParser(prog='analyze', description=__doc__.split('\n\n')[0])
@@ -364,7 +451,34 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument('--grid', type=int, default=41, metavar='N',
                         help='N x N vehicles for the simulated manoeuvre map, 2 to 400 '
                         '(default: %(default)s)')
+    parser.add_argument('--workers', type=int, default=None, metavar='N',
+                        help='run the batch on a Dask LocalCluster of N worker processes on '
+                        'this machine (127.0.0.1)')
+    parser.add_argument('--scheduler', default=None, metavar='ADDRESS',
+                        help='run the batch on the Dask cluster of this scheduler '
+                        '(tcp://host:8786)')
+    parser.add_argument('--monte-carlo', default=None, metavar='SPEC',
+                        help='instead of the report: the probability that a brake from --speed '
+                        'swings the frame beyond --criterion, for vehicles drawn from SPEC, '
+                        '"NAME=KIND:A:B, ..." (KIND normal: A mean, B standard deviation; '
+                        'uniform: A low, B high)')
+    parser.add_argument('--samples', type=int, default=1000, help='Monte Carlo draws '
+                        '(default: %(default)s)')
+    parser.add_argument('--seed', type=int, default=0, help='Monte Carlo seed (default: '
+                        '%(default)s)')
+    parser.add_argument('--speed', type=float, default=3.0, help='Monte Carlo: speed at which '
+                        'the brake is applied [m/s] (default: %(default)s)')
+    parser.add_argument('--brake-torque', type=float, default=None, help='Monte Carlo: brake '
+                        'couple [N m] (default: each vehicle\'s max_brake_torque)')
+    parser.add_argument('--criterion', choices=CRITERIA, default='over the top',
+                        help='Monte Carlo: what counts (default: %(default)s)')
     args = parser.parse_args(argv)
+    if args.workers is not None and args.scheduler is not None:
+        parser.error('--workers and --scheduler: give one or the other')
+    if args.workers is not None and not 1 <= args.workers <= 256:
+        parser.error(f'--workers: must be between 1 and 256, got {args.workers}')
+    if args.monte_carlo is not None:
+        return _monte_carlo(args)
     if not 2 <= args.grid <= 400:
         parser.error(f'--grid: must be between 2 and 400, got {args.grid}')
     try:
@@ -380,8 +494,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f'analyze: error: {exc}', file=sys.stderr)
         return 2
     try:
-        path = write_report(p, args.out, name=str(args.params or 'default vehicle'),
-                            sweep=tuple(args.sweep), rounds=args.rounds, grid=args.grid)
+        with _dask(args) as client:
+            simulate: Callable[..., BatchResult] = (
+                simulate_batch if client is None
+                else partial(distributed.simulate_distributed, client=client))
+            path = write_report(p, args.out, name=str(args.params or 'default vehicle'),
+                                sweep=tuple(args.sweep), rounds=args.rounds, grid=args.grid,
+                                simulate=simulate)
     except OSError as exc:
         print(f'analyze: error: writing the report into {args.out} failed: '
               f'{exc.strerror or exc}', file=sys.stderr)
