@@ -84,6 +84,9 @@ from .runner import spin_node
 
 __all__ = ['ControllerNode', 'cdr_stamp', 'main', 'resolve_node_name']
 
+#: setpoint_sync: the stamped set-points kept while no state uses them (10 s at 100 Hz).
+SYNC_SETPOINTS_KEPT = 1000
+
 DIAGNOSTICS_PERIOD_S = 1.0
 #: No joint_states for this long (wall time) turns the diagnostics WARN.
 STALE_STATE_S = 2.0
@@ -145,9 +148,10 @@ class ControllerNode(Node):
         self._state_wall: float | None = None
         self._last_update: float | None = None
         self._pending_setpoint: float | None = None
-        #: setpoint_sync: stamped set-points (t [s], value [m/s]) not yet used, oldest first,
-        #: and the update that waits for one stamped at or after its state.
-        self._stamped: deque[tuple[float, float]] = deque()
+        #: setpoint_sync: stamped set-points (t [s], value [m/s]) not yet used, oldest first
+        #: (at most SYNC_SETPOINTS_KEPT: a source that runs ahead of the states cannot fill the
+        #: memory), and the update that waits for one stamped at or after its state.
+        self._stamped: deque[tuple[float, float]] = deque(maxlen=SYNC_SETPOINTS_KEPT)
         self._deferred: tuple[JointState, tuple[float, float, float, float], float] | None = None
         self._last: ControlOutput | None = None
         self._stamp_ns = 0
