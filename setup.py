@@ -88,6 +88,7 @@ setup(
         (os.path.join('share', package_name, 'launch'), sorted(glob('launch/*.launch.py'))),
         (os.path.join('share', package_name, 'urdf'), sorted(glob('urdf/*.urdf'))),
         (os.path.join('share', package_name, 'rviz'), sorted(glob('rviz/*.rviz'))),
+        (os.path.join('share', package_name, 'foxglove'), sorted(glob('foxglove/*.json'))),
     ],
     install_requires=['setuptools', *install_requires],
     extras_require=extras_require,

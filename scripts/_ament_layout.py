@@ -25,8 +25,8 @@ files without a reinstall. What it makes, as ``colcon build --symlink-install`` 
   ``lib/<package>`` of the package's ament prefix for executable files), and so does launch_ros's
   ``Node`` (``ExecutableInPackage``: ``which`` in ``lib/<package>``).
 * ``PREFIX/<destination>/<name>`` for every file of setup.py's ``data_files`` (the ament index
-  marker, package.xml, config, launch, urdf, rviz): a symlink to the repository's file, one per
-  file inside real directories, so that ``os.walk`` finds them (ros2launch walks the share
+  marker, package.xml, config, launch, urdf, rviz, foxglove): a symlink to the repository's
+  file, one per file inside real directories, so that ``os.walk`` finds them (ros2launch walks the share
   directory for the launch file, and does not follow directory symlinks); edits in the
   repository take effect at once.
 

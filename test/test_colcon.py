@@ -43,7 +43,7 @@ PACKAGE = 'monowheel_sim'
 DOMAIN = domain_id_for(__name__)
 BUILD_TIMEOUT = 600.0  # s: a loaded 2-core machine
 EXECUTABLES = ('sim_node', 'controller_node', 'teleop_node', 'simulate', 'demo')
-SHARE_ITEMS = ('package.xml', 'config', 'launch', 'urdf', 'rviz')
+SHARE_ITEMS = ('package.xml', 'config', 'launch', 'urdf', 'rviz', 'foxglove')
 COLCON = Path(sys.executable).parent / 'colcon'
 IGNORE = shutil.ignore_patterns('.git', '.venv*', 'runs', 'build', 'install', 'log',
                                 '__pycache__', '*.egg-info', '.pytest_cache', '.ruff_cache')

@@ -85,6 +85,7 @@ def test_demo_writes_a_readable_bag_a_png_and_a_summary(tmp_path: Path) -> None:
     image = matplotlib.image.imread(out / 'demo.png')
     assert image.shape[0] > 500 and image.shape[1] > 500
     check_summary_against_header_stamps(out)
+    check_the_foxglove_layout_reads_the_bag(out / 'bag')
 
 
 def check_every_schema_decodes_with_the_mcap_library(bag: Path, counts: dict[str, int]
@@ -247,3 +248,40 @@ def test_two_lockstep_runs_give_the_same_bag_and_summary(tmp_path: Path) -> None
 
     assert rows(runs[0]) == rows(runs[1])
     assert any(line.startswith('supervisor interventions') for line in rows(runs[0]))
+
+
+def check_the_foxglove_layout_reads_the_bag(bag: Path) -> None:
+    """Every plotted path of foxglove/monowheel_layout.json is a number in the demo's bag.
+
+    Resolved as Foxglove's message paths are (``/topic.field.sub[i]``) on the first message of
+    each topic, decoded with rosbags; the layout's panels and its tree name each other. (Not
+    loaded in Foxglove itself: there is none in this environment.)
+    """
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_typestore
+
+    layout = json.loads((ROOT / 'foxglove' / 'monowheel_layout.json').read_text())
+    panels = set(layout['configById'])
+
+    def leaves(node: Any) -> set[str]:
+        return {node} if isinstance(node, str) else leaves(node['first']) | leaves(node['second'])
+
+    assert leaves(layout['layout']) == panels
+    paths = [p['value'] for k, v in layout['configById'].items() if k.startswith('Plot!')
+             for p in v['paths']]
+    assert len(paths) >= 8
+    first: dict[str, Any] = {}
+    with AnyReader([bag], default_typestore=get_typestore(Stores.ROS2_KILTED)) as reader:
+        for conn, _, raw in reader.messages():
+            if conn.topic not in first:
+                first[conn.topic] = reader.deserialize(raw, conn.msgtype)
+    for path in paths:
+        topic, _, fields = path.partition('.')
+        value: Any = first[topic]
+        for part in fields.split('.'):
+            name, index = re.fullmatch(r'([a-z_]+)(?:\[(\d+)\])?', part).groups()
+            value = getattr(value, name)
+            if index is not None:
+                value = value[int(index)]
+        assert isinstance(float(value), float), path
+    assert '/markers' in layout['configById']['3D!scene']['topics']
