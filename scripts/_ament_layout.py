@@ -26,9 +26,9 @@ files without a reinstall. What it makes, as ``colcon build --symlink-install`` 
   ``Node`` (``ExecutableInPackage``: ``which`` in ``lib/<package>``).
 * ``PREFIX/<destination>/<name>`` for every file of setup.py's ``data_files`` (the ament index
   marker, package.xml, config, launch, urdf, rviz, foxglove): a symlink to the repository's
-  file, one per file inside real directories, so that ``os.walk`` finds them (ros2launch walks the share
-  directory for the launch file, and does not follow directory symlinks); edits in the
-  repository take effect at once.
+  file, one per file inside real directories, so that ``os.walk`` finds them (ros2launch
+  walks the share directory for the launch file, and does not follow directory symlinks);
+  edits in the repository take effect at once.
 
 Anything else in ``PREFIX/lib/monowheel_sim`` and ``PREFIX/share/monowheel_sim`` goes (stale links,
 the directory symlinks of the earlier venv layout). Exit status 0, or 1 with one line on stderr.
