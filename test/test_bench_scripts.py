@@ -56,3 +56,8 @@ def test_bench_distributed_runs():
                '1', '--tasks', '4')
     assert 'LocalCluster, 1 worker process, 4 tasks' in out and 'bit for bit' in out
     assert 'overhead per task (4 tasks' in out
+
+
+def test_bench_world_step_runs():
+    out = _run('bench_world_step.py', '--sizes', '1', '3', '--periods', '2')
+    assert '| 3 |' in out and 'bit for bit' in out and 'DIFFER' not in out

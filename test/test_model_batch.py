@@ -247,3 +247,17 @@ def test_the_compiled_vehicle_refuses_bad_inputs():
                  ((0.0, 0.0, 0.0), 1.0, 0.0, 1e-3, 1)):
         with pytest.raises(InputError, match='steps >= 1: got'):
             vehicle.run(*args)
+
+
+def test_many_steps_in_one_call_are_the_steps_one_by_one():
+    batch = BatchModel.sweep(dataclasses.replace(P, **CURVE), drivetrain_efficiency=[1.0, 0.8],
+                             max_engine_speed=[1e9, 150.0])
+    x0 = np.array([[0.0, 0.0, 0.0, 0.0], [0.1, 0.0, 0.0, 1.0], [0.2, 1.0, 0.3, 0.3],
+                   [0.0, 0.0, 0.0, -1.0]])
+    ce, cb = np.array([6.0, 2.0, -1.0, 3.0]), np.array([0.0, 90.0, 0.0, 5.0])
+    one = x0.copy()
+    for _ in range(25):
+        one = batch.step(one, ce, cb, 1e-3)
+    assert np.array_equal(batch.step(x0, ce, cb, 1e-3, steps=25), one)
+    with pytest.raises(InputError, match='steps: must be an integer >= 1'):
+        batch.step(x0, ce, cb, 1e-3, steps=0)

@@ -98,20 +98,24 @@ class BatchModel:
         return np.asarray(engine_speed(c, states), dtype=np.float64)
 
     def step(self, state: npt.ArrayLike, engine_torque: npt.ArrayLike,
-             brake_torque: npt.ArrayLike, dt: float) -> Array:
-        """Advance every vehicle by ``dt`` [s] with its couples held; return the (N, 4) state.
+             brake_torque: npt.ArrayLike, dt: float, steps: int = 1) -> Array:
+        """Advance every vehicle ``steps`` steps of ``dt`` [s], couples held; return (N, 4).
 
-        The couples are requests: each vehicle's limits act on them within the step, as in
-        :func:`~monowheel_sim.model.integrator.advance`.
+        The couples are requests: each vehicle's limits act on them within every step, as in
+        :func:`~monowheel_sim.model.integrator.advance`. One kernel call for all the steps
+        (a world's publish period, say), bit for bit ``steps`` calls of one step.
         """
         x = _check_state(state, self.n)
         ce, cb = _check_couples(engine_torque, brake_torque, self.n)
         if not (math.isfinite(dt) and dt > 0.0):
             msg = f'dt: must be a finite number > 0 s, got {dt!r}'
             raise InputError(msg)
+        if isinstance(steps, bool) or not isinstance(steps, int) or steps < 1:
+            msg = f'steps: must be an integer >= 1, got {steps!r}'
+            raise InputError(msg)
         unused = np.empty((0, self.n, 4))
         _run(self._full, self._printed, self._coefficients, x, ce[:, None], cb[:, None],
-             float(dt), 1, True, 0, 1, 1, False, unused, unused)
+             float(dt), steps, True, 0, steps, steps, False, unused, unused)
         return x
 
     def _advance_steps(self, state: Array, engine_torque: Array, brake_torque: Array,
