@@ -146,3 +146,15 @@ def test_the_world_is_ros_free_and_stands_on_model_and_config() -> None:
         roots |= {n.module.split('.')[0] for n in ast.walk(tree)
                   if isinstance(n, ast.ImportFrom) and n.module and not n.level}
         assert not roots & {'rclpy', 'std_msgs', 'sensor_msgs', 'diagnostic_msgs'}, path.name
+
+
+def test_the_package_has_no_import_cycle() -> None:
+    # Every import that runs, at import or at call time, across all rooms (a module importing
+    # its own package, ``from . import x``, is not an edge). plot imports animate when it
+    # animates; animate names plot's RunData for its annotations only.
+    modules = {}
+    for path in PACKAGE.rglob('*.py'):
+        name = module_name(path)
+        modules[name] = {m for m in imports(path, types=False)
+                         if m != name and not name.startswith(m + '.')}
+    assert cycle(modules) is None

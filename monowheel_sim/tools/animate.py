@@ -32,13 +32,15 @@ from __future__ import annotations
 from collections.abc import Callable
 import math
 from pathlib import Path
-from typing import Any, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 
 from ..model import MonowheelParams
 from ..model.measures import frame_angle
-from .plot import RunData
+
+if TYPE_CHECKING:  # for annotations only: plot imports this module when it animates
+    from .plot import RunData
 
 __all__ = ['ROAD_MARK_M', 'AnimationError', 'VehicleDrawing', 'animate_run', 'frame_times',
            'vehicle_drawing']
