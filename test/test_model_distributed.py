@@ -176,6 +176,10 @@ def test_analyze_monte_carlo_on_workers_and_bad_input(tmp_path: Any) -> None:
     assert done.returncode == 2
     lines = [ln for ln in done.stderr.splitlines() if ln.strip()]
     assert len(lines) == 1 and 'the standard deviation must be >= 0' in lines[0], done.stderr
+    done = subprocess.run([*cmd, '--workers', '2', '--scheduler', 'tcp://127.0.0.1:1'],
+                          capture_output=True, text=True, timeout=120, cwd=ROOT, check=False)
+    assert done.returncode == 2
+    assert '--workers and --scheduler: give one or the other' in done.stderr
 
 
 def test_distribution_draws_are_reproducible() -> None:
