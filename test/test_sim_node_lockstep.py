@@ -25,6 +25,7 @@ from collections.abc import Iterator
 from pathlib import Path
 import signal
 import threading
+import time
 from typing import Any
 
 import pytest
@@ -171,8 +172,8 @@ def test_a_controller_that_stops_answering_times_out_and_one_that_answers_locks_
 def test_step_service_takes_one_period_and_is_refused_without_lockstep(
         probe: Probe, params_file: Path, tmp_path: Path) -> None:
     probe.subscribe('/st/joint_states', JointState)
-    node = NodeProcess(DOMAIN, params_file, namespace='/st', params={'lockstep': True},
-                       log_dir=tmp_path)
+    node = NodeProcess(DOMAIN, params_file, namespace='/st',
+                       params={'lockstep': True, 'lockstep_timeout_s': 0.3}, log_dir=tmp_path)
     free = NodeProcess(DOMAIN, params_file, namespace='/fr', log_dir=tmp_path)
     try:
         wait_until(lambda: probe.node.count_publishers('/st/joint_states') > 0, TIMEOUT,
@@ -181,10 +182,13 @@ def test_step_service_takes_one_period_and_is_refused_without_lockstep(
             response = probe.call(Trigger, '/st/sim_node/step', Trigger.Request())
             assert response.success, response.message
             assert response.message.endswith(f'(step {expected})')
-        # No controller, so no answer: the world stays where ~/step left it.
+        # No controller, so no answer: the world stays where ~/step left it, beyond the
+        # timeout (a wait without controllers does not time out into running free).
         wait_until(lambda: steps(probe.messages('/st/joint_states'))[-1:] == [3 * PERIOD],
                    TIMEOUT, 'the state of step 30')
+        time.sleep(1.0)
         assert steps(probe.messages('/st/joint_states')) == [PERIOD, 2 * PERIOD, 3 * PERIOD]
+        assert 'no answer from every controller' not in node.stderr
         refused = probe.call(Trigger, '/fr/sim_node/step', Trigger.Request())
         assert not refused.success
         assert 'not in lockstep (lockstep is false)' in refused.message

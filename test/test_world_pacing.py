@@ -294,3 +294,21 @@ def test_lockstep_times_out_runs_free_and_locks_again() -> None:
     assert not lock.check(gone).go
     with pytest.raises(ValueError, match='must be > 0'):
         Lockstep(TOPICS, 0, clock)
+
+
+def test_a_wait_without_controllers_never_times_out_until_one_comes() -> None:
+    clock = FakeClock()
+    lock = Lockstep(TOPICS, 300 * MS, clock)
+    none = dict.fromkeys(TOPICS, 0)
+    lock.wait(none)  # a boundary reached by ~/step, no controller there
+    clock.advance(10_000 * MS)
+    assert lock.check(none) == Verdict(go=False, wait_ns=300 * MS)
+    assert lock.mode == 'locked' and lock.timeouts == 0
+    # A controller comes: it is waited for from now, and the timeout counts from now.
+    one = {**none, '/cmd_couples': 1}
+    clock.advance(5 * MS)
+    assert lock.check(one) == Verdict(go=False, wait_ns=300 * MS)
+    clock.advance(299 * MS)
+    assert not lock.check(one).timed_out
+    lock.answer('/cmd_couples')
+    assert lock.check(one).go

@@ -133,6 +133,11 @@ def _frame_angle(p: MonowheelParams, theta1: float) -> float:
     return (p.body_cog_angle + theta1 - 0.5 * math.pi + math.pi) % (2.0 * math.pi) - math.pi
 
 
+def _frame_angles(alpha: Any, theta1: Array) -> Array:
+    """:func:`_frame_angle` of arrays (``alpha`` [rad] broadcast against ``theta1`` [rad])."""
+    return np.remainder(alpha + theta1 - 0.5 * math.pi + math.pi, 2.0 * math.pi) - math.pi
+
+
 def _clip(action: Any, low: npt.NDArray[Any], high: npt.NDArray[Any], n: int | None = None
           ) -> Array:
     a = np.asarray(action, dtype=np.float64)
@@ -229,8 +234,7 @@ class MonowheelEnv(gym.Env[Any, Any]):
         ce, cb = float(ce), float(cb)
         states = self._vehicle.run(self._state, ce, cb, cfg.dt, cfg.steps_per_period)
         # The frame angle after every physics step, as the vector environment computes it.
-        psi = np.remainder(p.body_cog_angle + states[:, 0] - 0.5 * math.pi + math.pi,
-                           2.0 * math.pi) - math.pi
+        psi = _frame_angles(p.body_cog_angle, states[:, 0])
         terminated = bool(np.any(np.abs(psi) > cfg.max_frame_angle))
         x = (float(states[-1, 0]), float(states[-1, 1]), float(states[-1, 2]),
              float(states[-1, 3]))
@@ -305,8 +309,7 @@ class MonowheelVectorEnv(VectorEnv[Any, Any, Any]):
         self._periods[i] = 0
 
     def _observe(self) -> Array:
-        psi = np.remainder(self._alpha + self._state[:, 0] - 0.5 * math.pi + math.pi,
-                           2.0 * math.pi) - math.pi
+        psi = _frame_angles(self._alpha, self._state[:, 0])
         return np.column_stack([psi, self._state[:, 2], self._radius * self._state[:, 3],
                                 self._target])
 
@@ -330,8 +333,7 @@ class MonowheelVectorEnv(VectorEnv[Any, Any, Any]):
         a = _clip(actions, self._low, self._high, self.num_envs)
         run = simulate_batch(self.batch, cfg.control_period, dt=cfg.dt, engine_torque=a[:, 0],
                              brake_torque=a[:, 1], initial_state=self._state, every=1)
-        psi = np.remainder(self._alpha[None, :] + run.state[1:, :, 0] - 0.5 * math.pi
-                           + math.pi, 2.0 * math.pi) - math.pi
+        psi = _frame_angles(self._alpha[None, :], run.state[1:, :, 0])
         terminated = np.any(np.abs(psi) > cfg.max_frame_angle, axis=0)
         moving = ~self._autoreset
         self._state[moving] = run.state[-1][moving]

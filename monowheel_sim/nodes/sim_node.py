@@ -202,6 +202,8 @@ class SimNode(Node):
                                    round(opts.lockstep_timeout_s * 1e9), self._now_ns)
                           if opts.lockstep else None)
         self._lockstep_last_ns: int | None = None  # wall time the last locked period began
+        self._publishers_now: dict[str, int] = {}  # the command topics' publisher counts
+        self._publishers_due = 0
         self._halt = False  # set at a boundary where the lockstep world waits: _run stops
         if self._lockstep is None:
             self._publish_boundaries(self._sim.k, force=True)
@@ -320,8 +322,17 @@ class SimNode(Node):
     # ------------------------------------------------------------------ lockstep
 
     def _command_publishers(self) -> dict[str, int]:
+        """Return the command topics' publisher counts, polled every SUBSCRIBERS_POLL_NS.
+
+        Not three graph queries at every period and every turn of a wait: a count up to 50 ms
+        of wall time old only delays when a controller that has just come or gone is counted.
+        """
         assert self._lockstep is not None
-        return {t: self.count_publishers(t) for t in self._lockstep.topics}
+        now = time.monotonic_ns()
+        if now >= self._publishers_due:
+            self._publishers_due = now + SUBSCRIBERS_POLL_NS
+            self._publishers_now = {t: self.count_publishers(t) for t in self._lockstep.topics}
+        return self._publishers_now
 
     def _lockstep_turn(self) -> float:
         """One turn of a lockstep world that waits (mode start or locked); return the sleep."""

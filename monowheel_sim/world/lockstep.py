@@ -25,7 +25,9 @@ Modes:
 
 * ``start``: the first state has not been published; it is, once a controller is there.
 * ``locked``: waiting at a boundary, its state published. ``timeout_ns`` [ns of wall time]
-  after the state was published without a complete barrier, the world runs ``free``.
+  after the state was published without a complete barrier, the world runs ``free``. A wait
+  without any controller (a world stepped by ``~/step`` alone) does not time out; a
+  controller that comes during it is waited for from then on.
 * ``free``: the world runs as without lockstep (the pacer's schedule), and counts answers per
   period; the first period whose barrier is complete locks it again.
 
@@ -107,10 +109,18 @@ class Lockstep:
         return ', '.join(parts) or 'no controller'
 
     def check(self, publishers: Mapping[str, int]) -> Verdict:
-        """In mode ``locked``: go, keep waiting, or time out (then the mode is ``free``)."""
+        """In mode ``locked``: go, keep waiting, or time out (then the mode is ``free``).
+
+        A wait that began without any controller (a world stepped by ``~/step``) never times
+        out; once a controller comes, the wait is for it, and the timeout counts from then.
+        """
         if self.complete(publishers):
             self.periods += 1
             return Verdict(go=True)
+        if not any(self._need.values()):
+            if not self.registered(publishers):
+                return Verdict(go=False, wait_ns=self.timeout_ns)
+            self.wait(publishers)  # a controller came: wait for it from now
         waited = self._clock() - self._since_ns
         if waited >= self.timeout_ns:
             self.mode = 'free'
