@@ -109,6 +109,8 @@ ANSWER_TIMEOUT_S = 10.0
 COMMAND_TOPICS = ('cmd_torque', 'cmd_brake', 'cmd_couples')
 #: While lockstep waits, the publisher counts are polled this often at least [s].
 LOCKSTEP_POLL_S = 0.05
+#: How long destroy_node waits for the pacing thread [s].
+THREAD_JOIN_TIMEOUT_S = 5.0
 RCLError = _rclpy.RCLError  # the middleware's error type (public in neither distribution)
 
 
@@ -746,7 +748,9 @@ class SimNode(Node):
         # ident is None until start(): a Ctrl-C can land between the thread's creation and it.
         if (thread is not None and thread.ident is not None
                 and thread is not threading.current_thread()):
-            thread.join()
+            # Bounded: a pacing thread that a shutting-down context holds up (rclpy's
+            # context lock) must not hold the process forever; it is a daemon thread.
+            thread.join(THREAD_JOIN_TIMEOUT_S)
         super().destroy_node()
 
 
