@@ -65,6 +65,8 @@ def ros_env(domain_id: int) -> dict[str, str]:
     env = loopback_environment(os.environ, ROOT / 'config' / PROFILE_NAME)
     env['ROS_DOMAIN_ID'] = str(domain_id)
     env['PYTHONUNBUFFERED'] = '1'
+    # A child that hangs is sent SIGABRT (NodeProcess.stop): its threads' stacks go to stderr.
+    env['PYTHONFAULTHANDLER'] = '1'
     env['RCUTILS_COLORIZED_OUTPUT'] = '0'
     env['PYTHONPATH'] = os.pathsep.join(filter(None, [str(ROOT), env.get('PYTHONPATH')]))
     return env
@@ -115,9 +117,18 @@ class NodeProcess:
         try:
             return self.wait(timeout)
         except subprocess.TimeoutExpired:
-            self.proc.kill()
-            self.proc.wait(TIMEOUT)
-            raise
+            # Where is it stuck? faulthandler (PYTHONFAULTHANDLER) writes every thread's
+            # stack on SIGABRT; the failure shows them.
+            self.proc.send_signal(signal.SIGABRT)
+            try:
+                self.proc.wait(10.0)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait(TIMEOUT)
+            stacks = self.stderr.rsplit('Fatal Python error', 1)
+            where = 'Fatal Python error' + stacks[1] if len(stacks) == 2 else '(no stacks)'
+            msg = f'{self.proc.args!r} did not end within {timeout} s of signal {sig}:\n{where}'
+            raise AssertionError(msg) from None
 
     @property
     def stderr(self) -> str:

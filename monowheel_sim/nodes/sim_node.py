@@ -50,6 +50,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 import contextlib
+import dataclasses
 from fractions import Fraction
 import math
 import sys
@@ -94,10 +95,11 @@ __all__ = ['MAX_CATCH_UP_S', 'SimNode', 'main']
 
 #: Most sim time one wake-up may integrate to catch up with the wall clock [s].
 MAX_CATCH_UP_S = 0.1
-#: Wall time between two polls of the publishers' subscription counts [ns]: topics without a
-#: subscriber are not built; a subscriber gets its first message at most this long after
-#: rclpy has discovered it.
-SUBSCRIBERS_POLL_NS = 50_000_000
+#: Wall time between two polls of the graph (the publishers' subscription counts, and in
+#: lockstep the command topics' publisher counts) [s]: topics without a subscriber are not
+#: built; a subscriber gets its first message at most this long after rclpy has discovered
+#: it. The executor polls (a timer); the pacing thread only reads the last poll.
+GRAPH_POLL_S = 0.05
 DIAGNOSTICS_PERIOD_NS = 1_000_000_000
 REJECT_LOG_PERIOD_NS = 1_000_000_000  # at most one rejected-command warning per stream per s
 #: The two couples of ``cmd_couples`` (sensor_msgs/JointState ``name`` / ``effort``), named
@@ -177,8 +179,6 @@ class SimNode(Node):
         # Polled for subscribers: the state streams, then markers and /clock (if published).
         self._polled = (*(pub for pub, _ in self._state_streams), self._pub_markers,
                         *(() if self._pub_clock is None else (self._pub_clock,)))
-        self._subscribed_now = (False,) * len(self._polled)
-        self._subscribers_due = 0
         self.create_subscription(Float64, 'cmd_torque', self._on_torque, QOS_COMMAND)
         self.create_subscription(Float64, 'cmd_brake', self._on_brake, QOS_COMMAND)
         self.create_subscription(JointState, 'cmd_couples', self._on_couples, QOS_COMMAND)
@@ -204,8 +204,10 @@ class SimNode(Node):
                                    round(opts.lockstep_timeout_s * 1e9), self._now_ns)
                           if opts.lockstep else None)
         self._lockstep_last_ns: int | None = None  # wall time the last locked period began
-        self._publishers_now: dict[str, int] = {}  # the command topics' publisher counts
-        self._publishers_due = 0
+        # The graph as the executor last polled it (GraphPoll), replaced whole: the pacing
+        # thread makes no graph query of its own (its only middleware calls are publishes).
+        self._graph = self._poll_graph()
+        self.create_timer(GRAPH_POLL_S, self._on_graph_poll, clock=self._steady)
         self._halt = False  # set at a boundary where the lockstep world waits: _run stops
         if self._lockstep is None:
             self._publish_boundaries(self._sim.k, force=True)
@@ -324,17 +326,12 @@ class SimNode(Node):
     # ------------------------------------------------------------------ lockstep
 
     def _command_publishers(self) -> dict[str, int]:
-        """Return the command topics' publisher counts, polled every SUBSCRIBERS_POLL_NS.
+        """Return the command topics' publisher counts, as polled last (GRAPH_POLL_S).
 
-        Not three graph queries at every period and every turn of a wait: a count up to 50 ms
-        of wall time old only delays when a controller that has just come or gone is counted.
+        A count up to 50 ms of wall time old only delays when a controller that has just come
+        or gone is counted.
         """
-        assert self._lockstep is not None
-        now = time.monotonic_ns()
-        if now >= self._publishers_due:
-            self._publishers_due = now + SUBSCRIBERS_POLL_NS
-            self._publishers_now = {t: self.count_publishers(t) for t in self._lockstep.topics}
-        return self._publishers_now
+        return self._graph.publishers
 
     def _lockstep_turn(self) -> float:
         """One turn of a lockstep world that waits (mode start or locked); return the sleep."""
@@ -343,8 +340,7 @@ class SimNode(Node):
         publishers = self._command_publishers()
         if lock.mode == 'start':
             # The first state, once a controller is there and reads joint_states.
-            if lock.registered(publishers) and self._pub_joints.get_subscription_count() > 0:
-                self._subscribers_due = 0  # poll now: publish to everyone already matched
+            if lock.registered(publishers) and self._graph.subscribed[0]:  # joint_states
                 self._publish_boundaries(self._sim.k, force=True)
                 lock.wait(publishers)
                 self.get_logger().info(
@@ -478,17 +474,27 @@ class SimNode(Node):
         return messages.Sample(self.stamp_ns(sim.k), sim.state, sim.last_request, ev)
 
     def _subscribed(self) -> tuple[bool, ...]:
-        """Whether each of ``_polled`` has a subscriber (polled every SUBSCRIBERS_POLL_NS).
+        """Whether each of ``_polled`` has a subscriber, as polled last (GRAPH_POLL_S).
 
         A message nobody subscribes to is not built: that costs more than the physics (a
         get_subscription_count is ~2 us, a build and publish 15 to 40 us), and polling the
         counts at each boundary would cost as much again at real_time_factor 0.
         """
-        now = time.monotonic_ns()
-        if now >= self._subscribers_due:
-            self._subscribers_due = now + SUBSCRIBERS_POLL_NS
-            self._subscribed_now = tuple(p.get_subscription_count() > 0 for p in self._polled)
-        return self._subscribed_now
+        return self._graph.subscribed
+
+    def _poll_graph(self) -> GraphPoll:
+        """Query the graph: who subscribes to ``_polled``, who publishes the commands."""
+        topics = () if self._lockstep is None else self._lockstep.topics
+        return GraphPoll(tuple(p.get_subscription_count() > 0 for p in self._polled),
+                         {t: self.count_publishers(t) for t in topics})
+
+    def _on_graph_poll(self) -> None:
+        """Timer (executor thread): replace the graph snapshot the pacing thread reads.
+
+        Graph queries stay on the executor's thread, which also creates and destroys the
+        node's entities: the pacing thread holds no node handle but for a publish.
+        """
+        self._graph = self._poll_graph()
 
     def _publish_boundaries(self, k: int, *, force: bool = False) -> None:
         live = self._subscribed()
@@ -752,6 +758,14 @@ class SimNode(Node):
             # context lock) must not hold the process forever; it is a daemon thread.
             thread.join(THREAD_JOIN_TIMEOUT_S)
         super().destroy_node()
+
+
+@dataclasses.dataclass(frozen=True)
+class GraphPoll:
+    """One poll of the graph by the executor (sim_node's ``_on_graph_poll``)."""
+
+    subscribed: tuple[bool, ...]  #: whether each polled publisher has a subscriber
+    publishers: dict[str, int]  #: the command topics' publisher counts (lockstep only)
 
 
 class SimOptions:
