@@ -83,6 +83,8 @@ def in_lockstep(periods: int, target: float, initial: State, timeout: float = 12
     from rclpy.qos import QoSProfile
     from sensor_msgs.msg import JointState
 
+    from monowheel_sim.nodes.interfaces import joint_state
+
     params = MonowheelParams()
     sim = subprocess.Popen(
         [sys.executable, '-m', 'monowheel_sim.nodes.sim_node', '--ros-args',
@@ -100,7 +102,9 @@ def in_lockstep(periods: int, target: float, initial: State, timeout: float = 12
     pub = node.create_publisher(JointState, 'cmd_couples', 10)
 
     def on_state(msg: Any) -> None:
-        state: State = (*msg.position, *msg.velocity)
+        state = joint_state(msg)  # by name: frame_joint, wheel_joint
+        if state is None:
+            return
         states.append(state)
         if len(states) > periods:
             done.set()

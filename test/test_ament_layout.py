@@ -139,7 +139,7 @@ def test_sim_node_found_as_ros2_run_finds_it_runs_with_the_installed_vehicle(tmp
         try:
             probe.subscribe('/joint_states', JointState)
             msg = probe.wait_for('/joint_states')
-            assert list(msg.name) == ['frame_joint', 'wheel_joint']
+            assert list(msg.name) == ['frame_joint', 'wheel_joint', 'drive_joint']
         finally:
             probe.close()
             if proc.poll() is None:

@@ -147,7 +147,7 @@ def test_installed_sim_node_starts_publishes_and_stops_on_sigint(workspace):
         try:
             probe.subscribe('/joint_states', JointState)
             msg = probe.wait_for('/joint_states')
-            assert list(msg.name) == ['frame_joint', 'wheel_joint']
+            assert list(msg.name) == ['frame_joint', 'wheel_joint', 'drive_joint']
         finally:
             probe.close()
             if proc.poll() is None:

@@ -56,6 +56,7 @@ from visualization_msgs.msg import MarkerArray
 
 from monowheel_sim.config import render_parameter_file
 from monowheel_sim.model import MonowheelModel, MonowheelParams, simulate
+from monowheel_sim.nodes.interfaces import joint_state
 from monowheel_sim.nodes.messages import Sample, joint_efforts
 
 DOMAIN = domain_id_for(__name__)
@@ -225,11 +226,12 @@ def test_torque_step_reproduces_the_offline_simulation(probe: Probe, rt: NodePro
         k = step_of(msg)
         if k_r < k <= k_end:
             x = ref.state[k - k_r]
-            assert list(msg.position) == [x[0], x[1]], f'position at step {k}'
-            assert list(msg.velocity) == [x[2], x[3]], f'velocity at step {k}'
+            # frame_joint, wheel_joint, drive_joint (the wheel relative to the frame)
+            assert list(msg.position) == [x[0], x[1], x[1] - x[0]], f'position at step {k}'
+            assert list(msg.velocity) == [x[2], x[3], x[3] - x[2]], f'velocity at step {k}'
             couples = (ref.engine_torque[k - k_r - 1], ref.brake_torque[k - k_r - 1])
             ev = MODEL.evaluate(tuple(x), *couples)
-            effort = joint_efforts(MODEL, Sample(0, tuple(x), couples, ev))
+            effort = (*joint_efforts(MODEL, Sample(0, tuple(x), couples, ev)), ev.drive_couple)
             assert list(msg.effort) == pytest.approx(effort, rel=1e-12, abs=1e-9)
             compared += 1
     # powertrain_states: what acted, after the envelope and the drivetrain's losses.
@@ -266,8 +268,8 @@ def test_topics_agree_with_each_other_and_the_model(probe: Probe, rt: NodeProces
             js = joints.get(stamp_ns(msg))
             if js is None:
                 continue
-            th1, th2 = js.position
-            w1, w2 = js.velocity
+            th1, th2, _ = js.position
+            w1, w2, _ = js.velocity
             if topic == 'odom':
                 assert msg.header.frame_id == 'odom' and msg.child_frame_id == 'base_link'
                 assert msg.pose.pose.position.x == R * th2
@@ -313,8 +315,7 @@ def test_reset_restores_the_initial_state_and_time_continues(probe: Probe,
     assert k_r >= before
     after = probe.wait_for('/rt/joint_states', lambda m: step_of(m) > k_r)
     ref = offline(k_r, step_of(after))
-    assert list(after.position) == list(ref.state[-1][:2])
-    assert list(after.velocity) == list(ref.state[-1][2:])
+    assert joint_state(after) == tuple(ref.state[-1])
 
 
 # ---------------------------------------------------------------------- bad input
@@ -480,7 +481,7 @@ def test_as_fast_as_possible_is_deterministic_too(probe: Probe, params_file: Pat
         ref = offline(0, k_end, {range(k_c, k_end + 1): 6.0})
         for msg in got:
             x = ref.state[step_of(msg)]
-            assert list(msg.position) + list(msg.velocity) == list(x)
+            assert joint_state(msg) == tuple(x)
         timing = diagnostics_values(latest_diag(probe, '/fast'), 'timing')
         assert float(timing['real_time_factor_target']) == 0.0
     finally:

@@ -41,6 +41,7 @@ from std_srvs.srv import Trigger
 
 from monowheel_sim.config import render_parameter_file
 from monowheel_sim.model import MonowheelModel, MonowheelParams
+from monowheel_sim.nodes.interfaces import joint_state
 from monowheel_sim.world.stepper import Stepper
 
 DOMAIN = domain_id_for(__name__)
@@ -77,7 +78,9 @@ class Answerer:
     def _on_state(self, msg: JointState) -> None:
         self.states.append(msg)
         if self.answering.is_set():
-            ce, cb = policy((*msg.position, *msg.velocity))
+            state = joint_state(msg)
+            assert state is not None
+            ce, cb = policy(state)
             self._pub.publish(JointState(name=['engine', 'brake'], effort=[ce, cb]))
 
     def _spin(self) -> None:
@@ -131,7 +134,7 @@ def test_each_period_waits_for_the_answer_and_the_loop_is_deterministic(
     # The world, driven offline the same way: each answer latched at its state's step.
     sim = Stepper(MonowheelModel(MonowheelParams()), 1e-3, (0.0, 0.0, 0.0, 0.0))
     for msg in got:
-        assert (*msg.position, *msg.velocity) == sim.state, f'step {sim.k}'
+        assert joint_state(msg) == sim.state, f'step {sim.k}'
         ce, cb = policy(sim.state)
         sim.commands({'torque': ce, 'brake': cb})
         sim.run(PERIOD)

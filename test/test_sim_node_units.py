@@ -243,8 +243,11 @@ def test_state_messages_share_stamp_and_follow_rep103() -> None:
     wrench = msgs.contact_wrench(sample)
     for m in (js, odom, pose, wrench):
         assert (m.header.stamp.sec, m.header.stamp.nanosec) == (1, 234_000_000)
-    assert list(js.name) == ['frame_joint', 'wheel_joint']
-    assert list(js.position) == [0.2, 3.0]
+    assert list(js.name) == ['frame_joint', 'wheel_joint', 'drive_joint']
+    assert list(js.position) == [0.2, 3.0, 3.0 - 0.2]
+    assert list(js.velocity) == [sample.state[2], sample.state[3],
+                                 sample.state[3] - sample.state[2]]
+    assert js.effort[2] == sample.evaluation.drive_couple
     assert odom.pose.pose.position.x == R * 3.0 and odom.twist.twist.linear.x == R * 2.0
     assert (odom.header.frame_id, odom.child_frame_id) == ('odom', 'base_link')
     assert pose.pose.orientation.y == math.sin(1.5)

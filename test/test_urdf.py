@@ -26,12 +26,13 @@ import xml.etree.ElementTree as ET
 import pytest
 
 from monowheel_sim.config import load_parameter_file
-from monowheel_sim.config.description import render_urdf
-from monowheel_sim.model import PARAMETER_SPECS, MonowheelParams
+from monowheel_sim.config.description import drive_effort_limit, drive_velocity_limit, render_urdf
+from monowheel_sim.model import PARAMETER_SPECS, MonowheelModel, MonowheelParams
 
 ROOT = Path(__file__).resolve().parents[1]
 URDF = ROOT / 'urdf' / 'monowheel.urdf'
-JOINT_NAMES = ('frame_joint', 'wheel_joint')  # as in joint_states (monowheel_sim.nodes.interfaces)
+# As in joint_states (monowheel_sim.nodes.interfaces), written out here on purpose.
+JOINT_NAMES = ('frame_joint', 'wheel_joint', 'drive_joint')
 
 
 @pytest.fixture(scope='module')
@@ -72,19 +73,23 @@ def test_config_defaults_are_the_parameter_specs(vehicle):
         assert vehicle[spec.name] == pytest.approx(spec.default), spec.name
 
 
-def test_tree_is_base_link_with_two_continuous_joints_about_y(robot):
+def test_tree_is_base_link_with_continuous_joints_about_y(robot):
     links = {el.get('name') for el in robot.findall('link')}
-    assert links == {'base_link', 'wheel', 'frame'}
+    assert links == {'base_link', 'wheel', 'frame', 'drive'}
     joints = {el.get('name'): el for el in robot.findall('joint')}
     assert set(joints) == set(JOINT_NAMES)
-    for name, child in (('wheel_joint', 'wheel'), ('frame_joint', 'frame')):
+    # theta2 and theta1 absolute, from base_link; the drive (theta2 - theta1) from the frame,
+    # so that its child turns with the wheel: theta1 + (theta2 - theta1).
+    for name, parent, child in (('wheel_joint', 'base_link', 'wheel'),
+                                ('frame_joint', 'base_link', 'frame'),
+                                ('drive_joint', 'frame', 'drive')):
         j = joints[name]
         assert j.get('type') == 'continuous', name
-        assert j.find('parent').get('link') == 'base_link', name
+        assert j.find('parent').get('link') == parent, name
         assert j.find('child').get('link') == child, name
         # Positive joint angle = rotation about +y = forward rolling (theta2 > 0 moves +x).
         assert floats(j.find('axis').get('xyz')) == [0.0, 1.0, 0.0], name
-        # Both joints sit at the wheel centre, which base_link is.
+        # Every joint sits at the wheel centre, which base_link is.
         assert floats(j.find('origin').get('xyz')) == [0.0, 0.0, 0.0], name
         assert floats(j.find('origin').get('rpy')) == [0.0, 0.0, 0.0], name
 
@@ -154,3 +159,63 @@ def test_render_follows_the_parameters():
     assert float(robot.find("link[@name='wheel']/inertial/mass").get('value')) == 40.0
     x, _, z = floats(robot.find("link[@name='frame']/inertial/origin").get('xyz'))
     assert math.atan2(-z, x) == pytest.approx(1.2)
+
+
+def test_the_drive_is_the_actuated_joint_with_the_drivetrains_limits(robot):
+    p = MonowheelParams()
+    limit = joint(robot, 'drive_joint').find('limit')
+    assert float(limit.get('effort')) == pytest.approx(drive_effort_limit(p), rel=1e-11)
+    assert float(limit.get('velocity')) == pytest.approx(drive_velocity_limit(p), rel=1e-11)
+    for name in ('wheel_joint', 'frame_joint'):  # free joints: no actuator, no limit
+        assert joint(robot, name).find('limit') is None
+    assert link(robot, 'drive').find('inertial') is None  # the mass is the wheel's
+    assert link(robot, 'drive').find('visual') is None
+
+
+def test_drive_effort_limit_bounds_the_drivetrain_couple_and_is_reached():
+    # The model's own couple at the wheel, over states and requests in and beyond the
+    # envelope, drive and overrun, forward and back: never above the URDF's bound.
+    p = MonowheelParams()
+    model = MonowheelModel(p)
+    limit = drive_effort_limit(p)
+    highest = 0.0
+    for w in (-12.0, -3.0, -0.2, 0.0, 0.2, 3.0, 12.0):  # wheel rate [rad/s], frame at rest
+        for request in (-40.0, -10.0, -3.0, 0.0, 3.0, 10.0, 40.0):  # engine couple [N m]
+            couple = abs(model.evaluate((0.0, 0.0, 0.0, w), request, 0.0).drive_couple)
+            assert couple <= limit * (1 + 1e-12), (w, request, couple)
+            highest = max(highest, couple)
+    # Engine braking at full couple while rolling forward (overrun, divided by eta).
+    assert highest == pytest.approx(limit, rel=1e-12)
+
+
+def test_ros2_control_names_the_urdfs_joints_and_the_vehicles_limits(robot):
+    p = MonowheelParams()
+    block, = robot.findall('ros2_control')
+    assert block.get('type') == 'system'
+    assert block.find('hardware/plugin').text == 'mock_components/GenericSystem'
+    joints = {el.get('name'): el for el in block.findall('joint')}
+    assert set(joints) == set(JOINT_NAMES)  # each a joint of the tree, each in joint_states
+    for name, el in joints.items():
+        states = [i.get('name') for i in el.findall('state_interface')]
+        assert states == ['position', 'velocity', 'effort'], name
+        commands = el.findall('command_interface')
+        assert len(commands) == (name == 'drive_joint'), name
+    command, = joints['drive_joint'].findall('command_interface')
+    assert command.get('name') == 'effort'
+    bounds = {el.get('name'): float(el.text) for el in command.findall('param')}
+    assert bounds == pytest.approx({'min': -drive_effort_limit(p), 'max': drive_effort_limit(p)},
+                                   rel=1e-11)
+    brake, = block.findall('gpio')
+    assert brake.get('name') == 'brake'
+    command, = brake.findall('command_interface')
+    bounds = {el.get('name'): float(el.text) for el in command.findall('param')}
+    assert bounds == {'min': 0.0, 'max': p.max_brake_torque}
+
+
+def test_ros2_control_limits_follow_the_vehicle():
+    p = MonowheelParams(max_engine_torque=20.0, max_brake_torque=300.0)
+    robot = ET.fromstring(render_urdf(p))
+    effort = float(robot.find("joint[@name='drive_joint']/limit").get('effort'))
+    assert effort == pytest.approx(20.0 * p.engine_ratio / p.drivetrain_efficiency)
+    brake_max = robot.find("ros2_control/gpio/command_interface/param[@name='max']")
+    assert float(brake_max.text) == 300.0

@@ -63,4 +63,50 @@
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
   </joint>
+
+  <!-- The drive: the wheel relative to the frame (theta2 - theta1), actuated. The
+       wheel's mass is on wheel (above); this reference link has none. -->
+  <link name="drive"/>
+  <joint name="drive_joint" type="continuous">
+    <parent link="frame"/>
+    <child link="drive"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 1 0"/>
+    <limit effort="736.842105263" velocity="13.4639685154"/>
+  </joint>
+
+  <!-- The interfaces as ros2_control names them. The mock hardware loads them in
+       ros2_control_node; it does not simulate: sim_node does, through its topics
+       (docs/ros_interfaces.md). Efforts [N m], about +y. -->
+  <ros2_control name="monowheel" type="system">
+    <hardware>
+      <plugin>mock_components/GenericSystem</plugin>
+    </hardware>
+    <joint name="drive_joint">
+      <command_interface name="effort">
+        <param name="min">-736.842105263</param>
+        <param name="max">736.842105263</param>
+      </command_interface>
+      <state_interface name="position"/>
+      <state_interface name="velocity"/>
+      <state_interface name="effort"/>
+    </joint>
+    <joint name="frame_joint">
+      <state_interface name="position"/>
+      <state_interface name="velocity"/>
+      <state_interface name="effort"/>
+    </joint>
+    <joint name="wheel_joint">
+      <state_interface name="position"/>
+      <state_interface name="velocity"/>
+      <state_interface name="effort"/>
+    </joint>
+    <gpio name="brake">
+      <command_interface name="couple">
+        <param name="min">0</param>
+        <param name="max">600</param>
+      </command_interface>
+      <state_interface name="couple"/>
+    </gpio>
+  </ros2_control>
 </robot>

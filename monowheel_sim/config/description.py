@@ -31,6 +31,18 @@ Frames and joints (as ``sim_node`` publishes them, see ``docs/ros_interfaces.md`
   axes, so that G1 = O + rho1 (cos(alpha + theta1), 0, -sin(alpha + theta1)) as in the model;
   ``iyy`` = ``body_inertia`` about G1, and ``ixx`` = ``izz`` = the same (the planar model
   defines only ``iyy``; equal moments are a valid inertia tensor).
+* ``drive_joint`` (continuous, axis +y, parent ``frame``, child ``drive``): the drive, the
+  wheel relative to the frame, theta2 - theta1; the actuated joint (its effort is the
+  drivetrain's couple on the wheel). ``drive`` is a reference link without mass or visual that
+  turns with the wheel: the wheel's mass stays on ``wheel``, a child of ``base_link``, so that
+  the joint states keep the model's coordinates theta1 and theta2 as they are.
+
+The ``<ros2_control>`` block (:func:`ros2_control_lines`) names the same interfaces for a
+ros2_control user: ``drive_joint`` takes an effort command, bounded by
+:func:`drive_effort_limit`; the brake is a ``<gpio>`` (it acts across the same joint, but is
+an actuator of its own); every joint has position, velocity and effort states. Its hardware
+is ``mock_components/GenericSystem``: the block describes the interfaces, it does not
+simulate (sim_node does, through its topics; docs/ros_interfaces.md).
 
 The pinion and engine rotors (``pinion_inertia``, ``engine_inertia``) have no joint state and
 no mass parameter, so they are not links; their inertia is part of the model only. Visuals
@@ -45,18 +57,24 @@ from xml.sax.saxutils import quoteattr
 
 from ..model import MonowheelParams
 
-__all__ = ['FRAME_JOINT', 'FRAME_LINK', 'JOINT_AXIS', 'JOINT_NAMES', 'ROOT_LINK', 'TYRE_WIDTH',
-           'WHEEL_JOINT', 'WHEEL_LINK', 'render_urdf']
+__all__ = ['DRIVE_JOINT', 'DRIVE_LINK', 'FRAME_JOINT', 'FRAME_LINK', 'JOINT_AXIS', 'JOINT_NAMES',
+           'ROOT_LINK', 'ROS2_CONTROL_PLUGIN', 'TYRE_WIDTH', 'WHEEL_JOINT', 'WHEEL_LINK',
+           'drive_effort_limit', 'drive_velocity_limit', 'render_urdf', 'ros2_control_lines']
 
 ROOT_LINK = 'base_link'
 WHEEL_LINK = 'wheel'
 FRAME_LINK = 'frame'
+DRIVE_LINK = 'drive'
 #: The frame's joint (theta1) and the wheel's (theta2), in the URDF and in ``joint_states``.
 FRAME_JOINT = 'frame_joint'
 WHEEL_JOINT = 'wheel_joint'
+#: The drive (wheel relative to frame, theta2 - theta1): the actuated joint.
+DRIVE_JOINT = 'drive_joint'
 #: The joints in state order (the names of ``joint_states``).
-JOINT_NAMES = (FRAME_JOINT, WHEEL_JOINT)
-#: Axis of both joints in ``base_link``: positive rotation about +y rolls forward.
+JOINT_NAMES = (FRAME_JOINT, WHEEL_JOINT, DRIVE_JOINT)
+#: The hardware plugin of the ``<ros2_control>`` block: a description, not a simulation.
+ROS2_CONTROL_PLUGIN = 'mock_components/GenericSystem'
+#: Axis of every joint in its parent link: positive rotation about +y rolls forward.
 JOINT_AXIS = (0.0, 1.0, 0.0)
 #: Width of the tyre's visual cylinder [m] (visual only: the planar model has no width).
 TYRE_WIDTH = 0.2
@@ -95,14 +113,73 @@ def _visual(name: str, xyz: tuple[float, float, float], rpy: tuple[float, float,
     ]
 
 
-def _joint(name: str, child: str) -> list[str]:
+def _joint(name: str, child: str, parent: str = ROOT_LINK,
+           limit: tuple[float, float] | None = None) -> list[str]:
+    """Return a continuous joint about +y; ``limit`` = (effort [N m], velocity [rad/s])."""
     return [
         f'  <joint name={quoteattr(name)} type="continuous">',
-        f'    <parent link="{ROOT_LINK}"/>',
+        f'    <parent link={quoteattr(parent)}/>',
         f'    <child link={quoteattr(child)}/>',
         '    <origin xyz="0 0 0" rpy="0 0 0"/>',
         f'    <axis xyz="{_xyz(*JOINT_AXIS)}"/>',
+        *(() if limit is None else
+          (f'    <limit effort="{_num(limit[0])}" velocity="{_num(limit[1])}"/>',)),
         '  </joint>',
+    ]
+
+
+def drive_effort_limit(p: MonowheelParams) -> float:
+    """Bound on the drivetrain's couple on the wheel in any mode [N m].
+
+    max(max_engine_torque, max_engine_braking_torque) * engine_ratio / drivetrain_efficiency:
+    the couple at the wheel is ne * Ce times eta in drive and divided by eta in overrun
+    (:func:`monowheel_sim.model.dynamics.transmitted`), so this bounds both; the power limits
+    lower it further at speed.
+    """
+    peak = max(p.max_engine_torque, p.max_engine_braking_torque)
+    return peak * p.engine_ratio / p.drivetrain_efficiency
+
+
+def drive_velocity_limit(p: MonowheelParams) -> float:
+    """Return the relative rate of wheel and frame at the engine's top speed [rad/s]."""
+    return p.max_engine_speed / p.engine_ratio
+
+
+def ros2_control_lines(p: MonowheelParams, name: str) -> list[str]:
+    """Return the ``<ros2_control>`` block of vehicle ``p`` (module docstring), as lines."""
+    effort = _num(drive_effort_limit(p))
+    states = ['      <state_interface name="position"/>',
+              '      <state_interface name="velocity"/>',
+              '      <state_interface name="effort"/>']
+    return [
+        '  <!-- The interfaces as ros2_control names them. The mock hardware loads them in',
+        '       ros2_control_node; it does not simulate: sim_node does, through its topics',
+        '       (docs/ros_interfaces.md). Efforts [N m], about +y. -->',
+        f'  <ros2_control name={quoteattr(name)} type="system">',
+        '    <hardware>',
+        f'      <plugin>{ROS2_CONTROL_PLUGIN}</plugin>',
+        '    </hardware>',
+        f'    <joint name="{DRIVE_JOINT}">',
+        '      <command_interface name="effort">',
+        f'        <param name="min">-{effort}</param>',
+        f'        <param name="max">{effort}</param>',
+        '      </command_interface>',
+        *states,
+        '    </joint>',
+        f'    <joint name="{FRAME_JOINT}">',
+        *states,
+        '    </joint>',
+        f'    <joint name="{WHEEL_JOINT}">',
+        *states,
+        '    </joint>',
+        '    <gpio name="brake">',
+        '      <command_interface name="couple">',
+        '        <param name="min">0</param>',
+        f'        <param name="max">{_num(p.max_brake_torque)}</param>',
+        '      </command_interface>',
+        '      <state_interface name="couple"/>',
+        '    </gpio>',
+        '  </ros2_control>',
     ]
 
 
@@ -158,6 +235,14 @@ def render_urdf(params: MonowheelParams | None = None, *, name: str = 'monowheel
                  f'<box size="{_xyz(0.4 * R, 0.5 * TYRE_WIDTH, 0.4 * R)}"/>', 'body'),
         '  </link>',
         *_joint(FRAME_JOINT, FRAME_LINK),
+        '',
+        '  <!-- The drive: the wheel relative to the frame (theta2 - theta1), actuated. The',
+        '       wheel\'s mass is on wheel (above); this reference link has none. -->',
+        f'  <link name="{DRIVE_LINK}"/>',
+        *_joint(DRIVE_JOINT, DRIVE_LINK, FRAME_LINK,
+                (drive_effort_limit(p), drive_velocity_limit(p))),
+        '',
+        *ros2_control_lines(p, name),
         '</robot>',
     ]
     return '\n'.join(lines) + '\n'

@@ -21,7 +21,8 @@ another (``docs/ros_interfaces.md`` documents each topic's QoS):
   :data:`QOS_NEWEST`: best effort, keep last 1 (the controller's newest-state reader);
   :data:`QOS_CLOCK` (``/clock``, rclcpp's ClockQoS); :data:`QOS_TF` (``/tf``, tf2_ros'
   broadcaster QoS).
-* :data:`FRAME_JOINT`, :data:`WHEEL_JOINT` (:data:`JOINT_NAMES` in state order; declared
+* :data:`FRAME_JOINT`, :data:`WHEEL_JOINT`, :data:`DRIVE_JOINT` (:data:`JOINT_NAMES` in
+  state order; declared
   with the URDF in :mod:`monowheel_sim.config.description`), the
   :data:`HARDWARE_ID` of every diagnostics status, and :data:`DIAGNOSTICS_TOPIC`, the absolute
   ``/diagnostics`` (as diagnostic_updater publishes it: one aggregator sees every vehicle;
@@ -35,10 +36,11 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from sensor_msgs.msg import JointState
 
 # The joint names are the URDF's (the lower room, no ROS): one declaration for both.
-from ..config.description import FRAME_JOINT, JOINT_NAMES, WHEEL_JOINT
+from ..config.description import DRIVE_JOINT, FRAME_JOINT, JOINT_NAMES, WHEEL_JOINT
 
 __all__ = [
     'DIAGNOSTICS_TOPIC',
+    'DRIVE_JOINT',
     'FRAME_JOINT',
     'HARDWARE_ID',
     'JOINT_NAMES',

@@ -159,9 +159,9 @@ class StateMessages:
         self._joints = JointState()
         self._joints.header.stamp = self._stamp
         self._joints.name = list(JOINT_NAMES)
-        self._joints.position = array('d', (0.0, 0.0))
-        self._joints.velocity = array('d', (0.0, 0.0))
-        self._joints.effort = array('d', (0.0, 0.0))
+        self._joints.position = array('d', (0.0,) * len(JOINT_NAMES))
+        self._joints.velocity = array('d', (0.0,) * len(JOINT_NAMES))
+        self._joints.effort = array('d', (0.0,) * len(JOINT_NAMES))
         self._position = self._joints.position
         self._velocity = self._joints.velocity
         self._effort = self._joints.effort
@@ -215,12 +215,18 @@ class StateMessages:
             _set_stamp(self._stamp, ns)
 
     def joint_state(self, sample: Sample) -> JointState:
-        """sensor_msgs/JointState: frame_joint (theta1) and wheel_joint (theta2)."""
+        """sensor_msgs/JointState: frame_joint (theta1), wheel_joint (theta2), drive_joint.
+
+        drive_joint is the wheel relative to the frame: position theta2 - theta1, its rate,
+        and as effort the drivetrain's couple on the wheel (after its losses).
+        """
         th1, th2, w1, w2 = sample.state
         self._set_sample_stamp(sample.stamp_ns)
-        self._position[0], self._position[1] = th1, th2
-        self._velocity[0], self._velocity[1] = w1, w2
-        self._effort[0], self._effort[1] = joint_efforts(self.model, sample)
+        position, velocity, effort = self._position, self._velocity, self._effort
+        position[0], position[1], position[2] = th1, th2, th2 - th1
+        velocity[0], velocity[1], velocity[2] = w1, w2, w2 - w1
+        effort[0], effort[1] = joint_efforts(self.model, sample)
+        effort[2] = sample.evaluation.drive_couple
         return self._joints
 
     def powertrain_state(self, sample: Sample) -> JointState:
