@@ -33,6 +33,7 @@ console_scripts = [
     'demo = monowheel_sim.launcher:demo',
     'record = monowheel_sim.launcher:record',
     'plot = monowheel_sim.launcher:plot',
+    'scene = monowheel_sim.launcher:scene',
 ]
 
 # What `pip install .` installs: the offline tools (simulate, analyze, plot) run with these.

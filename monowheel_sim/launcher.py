@@ -31,8 +31,8 @@ import importlib
 import signal
 import sys
 
-__all__ = ['ENTRY_POINTS', 'analyze', 'controller_node', 'demo', 'plot', 'record', 'sim_node',
-           'simulate', 'teleop_node']
+__all__ = ['ENTRY_POINTS', 'analyze', 'controller_node', 'demo', 'plot', 'record', 'scene',
+           'sim_node', 'simulate', 'teleop_node']
 
 #: Console script name -> (module, function, exit status after Ctrl-C).
 ENTRY_POINTS: dict[str, tuple[str, str, int]] = {
@@ -44,6 +44,7 @@ ENTRY_POINTS: dict[str, tuple[str, str, int]] = {
     'demo': ('monowheel_sim.tools.demo', 'main', 130),
     'record': ('monowheel_sim.tools.record', 'main', 130),
     'plot': ('monowheel_sim.tools.plot', 'main', 130),
+    'scene': ('monowheel_sim.tools.scene', 'main', 130),
 }
 
 
@@ -86,6 +87,7 @@ analyze = _entry('analyze')
 demo = _entry('demo')
 record = _entry('record')
 plot = _entry('plot')
+scene = _entry('scene')
 
 
 if __name__ == '__main__':

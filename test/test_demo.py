@@ -25,6 +25,7 @@ import re
 import subprocess
 import sys
 from typing import Any
+import xml.etree.ElementTree as ET
 
 import numpy as np
 import pytest
@@ -85,7 +86,7 @@ def test_demo_writes_a_readable_bag_a_png_and_a_summary(tmp_path: Path) -> None:
     image = matplotlib.image.imread(out / 'demo.png')
     assert image.shape[0] > 500 and image.shape[1] > 500
     check_summary_against_header_stamps(out)
-    check_the_foxglove_layout_reads_the_bag(out / 'bag')
+    check_the_foxglove_layout_reads_the_bag(out / 'scene')  # the bag, /tf and the URDF
 
 
 def check_every_schema_decodes_with_the_mcap_library(bag: Path, counts: dict[str, int]
@@ -110,7 +111,7 @@ def check_every_schema_decodes_with_the_mcap_library(bag: Path, counts: dict[str
             if channel.topic == '/powertrain_states':
                 assert list(msg.name) == ['engine', 'drivetrain', 'brake']
             elif channel.topic == '/joint_states':
-                assert list(msg.name) == ['frame_joint', 'wheel_joint']
+                assert list(msg.name) == ['frame_joint', 'wheel_joint', 'drive_joint']
     assert decoded == counts
 
 
@@ -240,7 +241,7 @@ def test_two_lockstep_runs_give_the_same_bag_and_summary(tmp_path: Path) -> None
         assert len(a[topic]) == len(b[topic]), topic
         # Decoded messages compared field by field (never bytes: rclpy leaves CDR padding).
         assert [repr(m) for m in a[topic]] == [repr(m) for m in b[topic]], topic
-    wall_rows = ('wall time (loop)', 'bag', 'figure')  # wall-clock facts and paths
+    wall_rows = ('wall time (loop)', 'bag', 'figure', 'scene')  # wall-clock facts and paths
 
     def rows(run: Path) -> list[str]:
         return [line for line in (run / 'summary.txt').read_text().splitlines()
@@ -284,4 +285,12 @@ def check_the_foxglove_layout_reads_the_bag(bag: Path) -> None:
             if index is not None:
                 value = value[int(index)]
         assert isinstance(float(value), float), path
-    assert '/markers' in layout['configById']['3D!scene']['topics']
+    scene = layout['configById']['3D!scene']
+    assert '/markers' in scene['topics']
+    # The URDF layer reads the URDF that the bag carries; /tf places each of its links.
+    urdf_layer, = (v for v in scene['layers'].values() if v['layerId'] == 'foxglove.Urdf')
+    urdf = ET.fromstring(first[urdf_layer['topic']].data)
+    links = {el.get('name') for el in urdf.findall('link')}
+    children = {x.child_frame_id: x.header.frame_id for x in first['/tf'].transforms}
+    assert set(children) == links  # base_link from odom (followTf), the rest from the joints
+    assert children['base_link'] == scene['followTf'] == 'odom'

@@ -18,8 +18,10 @@ processes, drives the speed set-point profile on ``cmd_vel``, records every topi
 into a rosbag2 bag (MCAP) with the ``record`` tool's recorder
 (:class:`~monowheel_sim.tools.record.BagRecorder`), then reads the bag back
 (:func:`~monowheel_sim.tools.plot.read_bag`) and writes a figure (``demo.png``,
-:func:`~monowheel_sim.tools.plot.plot_run`) and a summary table (printed, and ``summary.txt``)
-into a fresh run directory, whose path it prints. Headless; the sim runs faster than real time.
+:func:`~monowheel_sim.tools.plot.plot_run`), the bag's copy with ``/tf`` and the URDF for a 3D
+view (``scene/``, :func:`~monowheel_sim.tools.scene.add_scene`) and a summary table (printed,
+and ``summary.txt``) into a fresh run directory, whose path it prints. Headless; the sim runs
+faster than real time.
 
 The default profile pulls away, cruises at 4 and 8 m/s, runs towards top speed and then
 asks for a hard stop (set-point 0) that, without the controller's supervisor, would loop the
@@ -62,6 +64,7 @@ from .mcapbag import BagIOError
 from .plot import RunData as DemoData
 from .plot import plot_run, read_bag
 from .record import BagRecorder
+from .scene import SceneError, add_scene
 from .schedule import parse_schedule, value_at
 
 __all__ = ['DEFAULT_PROFILE', 'TOPICS', 'DemoData', 'main', 'parse_profile', 'read_bag']
@@ -461,7 +464,8 @@ def main(argv: list[str] | None = None) -> int:
             run_dir = _fresh_dir(Path('runs'))
         else:
             run_dir = args.out
-            if any((run_dir / name).exists() for name in ('bag', 'logs', 'demo.png')):
+            if any((run_dir / name).exists()
+                   for name in ('bag', 'logs', 'demo.png', 'scene')):
                 print(f'demo: {run_dir} holds a previous run; give a new run directory',
                       file=sys.stderr)
                 return 2
@@ -503,6 +507,13 @@ def main(argv: list[str] | None = None) -> int:
              f'{"on" if cfg.supervisor else "OFF"}: {args.profile}',
              max_frame_angle=options.max_frame_angle)
     rows.append(('figure', str(figure)))
+    try:
+        scene = add_scene(run_dir / 'bag', run_dir / 'scene', params, source=str(args.params))
+    except SceneError as exc:
+        print(f'demo: {exc}', file=sys.stderr)
+        return 1
+    rows.append(('scene (3D)', f'{run_dir / "scene"} (the bag, /tf and the URDF: '
+                               f'{scene["/tf"]} transforms; foxglove/monowheel_layout.json)'))
     table = format_table(rows)
     (run_dir / 'summary.txt').write_text(table + '\n', encoding='utf-8')
     (run_dir / 'run.json').write_text(json.dumps(

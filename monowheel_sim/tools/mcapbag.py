@@ -454,7 +454,7 @@ def _split_index(path: Path) -> tuple[int, str]:
     return (int(match.group(1)) if match else -1, path.name)
 
 
-def _topic_spec(channel: Channel, schema: Schema | None) -> TopicSpec:
+def topic_spec(channel: Channel, schema: Schema | None) -> TopicSpec:
     qos: list[Mapping[str, Any]] = []
     text = channel.metadata.get('offered_qos_profiles', '')
     if text:
@@ -502,7 +502,7 @@ def _stats_of_complete(path: Path, topics: dict[str, TopicSpec]) -> tuple[FileSt
         assert summary is not None
         for channel in summary.channels.values():
             topics.setdefault(channel.topic,
-                              _topic_spec(channel, summary.schemas.get(channel.schema_id)))
+                              topic_spec(channel, summary.schemas.get(channel.schema_id)))
             stats.counts.setdefault(channel.topic, 0)
         for record in reader.iter_metadata():
             distro = distro or _distro(record)
@@ -560,7 +560,7 @@ def _rewrite(scan: McapScan, topics: dict[str, TopicSpec]) -> tuple[FileStats, s
                                               dict(record.metadata))
                 channel_ids[record.id] = (new, record.topic)
                 topics.setdefault(record.topic,
-                                  _topic_spec(record, schemas.get(record.schema_id)))
+                                  topic_spec(record, schemas.get(record.schema_id)))
                 stats.counts.setdefault(record.topic, 0)
             elif isinstance(record, Message) and record.channel_id in channel_ids:
                 new, topic = channel_ids[record.channel_id]
