@@ -16,6 +16,7 @@
     ros2 launch monowheel_sim sim.launch.py
     ros2 launch monowheel_sim sim.launch.py namespace:=mw1 vehicle:=/path/to/my_vehicle.yaml
     ros2 launch monowheel_sim sim.launch.py record:=true rviz:=true
+    ros2 launch monowheel_sim sim.launch.py namespace:=mw1 fleet:='/mw2=b.yaml /mw3=c.yaml'
 
 Arguments (``ros2 launch monowheel_sim sim.launch.py --show-args`` lists them):
 
@@ -25,6 +26,11 @@ Arguments (``ros2 launch monowheel_sim sim.launch.py --show-args`` lists them):
 * ``controller``: parameter file of controller_node (default: ``config/controller.yaml``).
 * ``namespace``: namespace of every node and topic (``/clock`` stays global); ``/tf`` is
   remapped to ``tf`` inside a non-empty namespace, so two vehicles do not mix their frames.
+* ``fleet`` (default empty): more vehicles in the world, ``NAMESPACE=FILE`` entries separated by
+  spaces or commas. sim_node simulates them with its own (its parameter ``vehicles``; one
+  world, one ``/clock``); each gets a controller_node in its namespace (its vehicle file, then
+  ``controller``) and, with ``description``, a robot_state_publisher with its URDF, ``/tf``
+  remapped to ``tf`` there.
 * ``use_sim_time`` (default true): the nodes other than sim_node follow ``/clock``, which
   sim_node publishes (sim_node owns time and stamps everything with sim time itself).
 * ``teleop`` (default false): also start teleop_node. It needs a terminal: without one it exits,
@@ -77,6 +83,7 @@ from launch_ros.actions import Node, PushRosNamespace, SetRemap
 
 from monowheel_sim.config import load_vehicle
 from monowheel_sim.config.description import render_urdf
+from monowheel_sim.config.world import fleet
 from monowheel_sim.model import ParameterError
 from monowheel_sim.ros_environment import apply_checked_environment
 
@@ -88,6 +95,8 @@ ARGUMENTS = (
     ('vehicle', None, 'sim_node parameter file (vehicle and node parameters)'),
     ('controller', None, 'controller_node parameter file'),
     ('namespace', '', 'namespace of every node and topic (/clock stays global)'),
+    ('fleet', '', 'more vehicles: NAMESPACE=FILE entries separated by spaces or commas, each '
+     'with its controller (and state publisher)'),
     ('use_sim_time', 'true', 'nodes other than sim_node follow /clock (true or false)'),
     ('teleop', 'false', 'start teleop_node (needs a terminal)'),
     ('record', 'false', 'record every topic with ros2 bag record'),
@@ -132,21 +141,44 @@ def ros2_bag_unavailable() -> str | None:
     return None
 
 
-def vehicle_urdf(context: LaunchContext) -> str:
+def vehicle_urdf(context: LaunchContext, path: str | None = None,
+                 namespace: str | None = None) -> str:
     """Return the URDF of the vehicle file ``vehicle``, read as sim_node in ``namespace`` reads it.
 
     The masses, inertias and radii are the simulated vehicle's (rcl's rules, the same sections),
     so RViz shows the vehicle that is simulated. A file that gives sim_node no valid vehicle
-    ends the launch with one line (sim_node would refuse it too).
+    ends the launch with one line (sim_node would refuse it too). ``path`` and ``namespace``
+    (default: the arguments ``vehicle`` and ``namespace``) name a vehicle of the fleet.
     """
-    path = LaunchConfiguration('vehicle').perform(context)
-    namespace = LaunchConfiguration('namespace').perform(context).strip('/')
-    node = '/' + '/'.join(part for part in (namespace, 'sim_node') if part)
+    if path is None:
+        path = LaunchConfiguration('vehicle').perform(context)
+    if namespace is None:
+        namespace = LaunchConfiguration('namespace').perform(context)
+    node = '/' + '/'.join(part for part in (namespace.strip('/'), 'sim_node') if part)
     try:
         params = load_vehicle(path, node)
     except ParameterError as exc:  # its message names the file and the parameter
         raise RuntimeError(str(exc)) from None
     return render_urdf(params, source=path)
+
+
+def fleet_of(context: LaunchContext) -> tuple[tuple[str, str], ...]:
+    """Return the ``(namespace, file)`` entries of the argument ``fleet``, checked.
+
+    Raises RuntimeError (the launch ends with its one line) for an entry that is not
+    ``NAMESPACE=FILE`` or whose file does not exist.
+    """
+    text = LaunchConfiguration('fleet').perform(context)
+    entries = tuple(e for e in text.replace(',', ' ').split() if e)
+    try:
+        pairs = fleet(entries)
+    except ParameterError as exc:
+        raise RuntimeError(f'fleet:={text!r}: {exc}') from None
+    for _, path in pairs:
+        if not os.path.isfile(path):
+            msg = f'fleet:={text!r}: {path!r} is not a file'
+            raise RuntimeError(msg)
+    return pairs
 
 
 def check_arguments(context: LaunchContext) -> None:
@@ -169,8 +201,11 @@ def check_arguments(context: LaunchContext) -> None:
         if value.strip().lower() not in valid:
             msg = f'{name}:={value!r} must be true or false'
             raise RuntimeError(msg)
+    pairs = fleet_of(context)
     if LaunchConfiguration('description').perform(context).strip().lower() in ('true', '1'):
         vehicle_urdf(context)  # a file that gives sim_node no vehicle ends the launch here
+        for ns, path in pairs:
+            vehicle_urdf(context, path, ns)
 
 
 def loopback_only(context: LaunchContext) -> None:
@@ -229,6 +264,33 @@ def generate_launch_description() -> LaunchDescription:
             condition=IfCondition(cfg['description']), on_exit=end_launch)]
 
     state_publisher = OpaqueFunction(function=state_publisher_of_the_vehicle)
+
+    def sim_node_of_the_world(context: LaunchContext) -> list[Action]:
+        """sim_node with the vehicle file, and the fleet's vehicles as its ``vehicles``."""
+        pairs = fleet_of(context)
+        vehicles = [{'vehicles': [f'{ns}={path}' for ns, path in pairs]}] if pairs else []
+        return [Node(package=PACKAGE, executable='sim_node', name='sim_node', output='screen',
+                     parameters=[cfg['vehicle'], *vehicles], on_exit=end_launch)]
+
+    def controllers_of_the_fleet(context: LaunchContext) -> list[Action]:
+        """Per vehicle of ``fleet``: its controller_node (and state publisher) in its namespace."""
+        why = unavailable('robot_state_publisher', 'robot_state_publisher')
+        groups: list[Action] = []
+        for ns, path in fleet_of(context):
+            actions: list[Action] = [
+                PushRosNamespace(ns), SetRemap('/tf', 'tf'), SetRemap('/tf_static', 'tf_static'),
+                Node(package=PACKAGE, executable='controller_node', name='controller_node',
+                     output='screen', parameters=[path, cfg['controller'], sim_time],
+                     on_exit=end_launch)]
+            if why is None:
+                actions.append(Node(
+                    package='robot_state_publisher', executable='robot_state_publisher',
+                    name='robot_state_publisher', output='screen',
+                    parameters=[{'robot_description': vehicle_urdf(context, path, ns)},
+                                sim_time],
+                    condition=IfCondition(cfg['description']), on_exit=end_launch))
+            groups.append(GroupAction(actions))
+        return groups
     rviz = Node(
         package='rviz2', executable='rviz2', name='rviz2', output='screen',
         arguments=['-d', str(share / 'rviz' / 'monowheel.rviz')], parameters=[sim_time],
@@ -237,8 +299,7 @@ def generate_launch_description() -> LaunchDescription:
         PushRosNamespace(cfg['namespace'], condition=IfCondition(namespaced)),
         SetRemap('/tf', 'tf', condition=IfCondition(namespaced)),
         SetRemap('/tf_static', 'tf_static', condition=IfCondition(namespaced)),
-        Node(package=PACKAGE, executable='sim_node', name='sim_node', output='screen',
-             parameters=[cfg['vehicle']], on_exit=end_launch),
+        OpaqueFunction(function=sim_node_of_the_world),
         # The vehicle file too, before the controller's own: a /** section in it gives the
         # controller the simulated vehicle (its feed-forward and supervisor use the model).
         Node(package=PACKAGE, executable='controller_node', name='controller_node',
@@ -261,5 +322,6 @@ def generate_launch_description() -> LaunchDescription:
         OpaqueFunction(function=check_arguments),
         OpaqueFunction(function=loopback_only),
         nodes,
+        OpaqueFunction(function=controllers_of_the_fleet),
         optional('record', 'ros2 bag record', record, ros2_bag_unavailable()),
     ])

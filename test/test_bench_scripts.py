@@ -61,3 +61,11 @@ def test_bench_distributed_runs():
 def test_bench_world_step_runs():
     out = _run('bench_world_step.py', '--sizes', '1', '3', '--periods', '2')
     assert '| 3 |' in out and 'bit for bit' in out and 'DIFFER' not in out
+
+
+def test_bench_fleet_runs():
+    from ros_helpers import domain_id_for
+
+    out = _run('bench_fleet.py', '--vehicles', '2', '--seconds', '1.5', '--domain-id',
+               str(domain_id_for(__name__)))
+    assert '| 2 | CPython |' in out and '| 2 | compiled |' in out

@@ -272,10 +272,14 @@ def check_the_foxglove_layout_reads_the_bag(bag: Path) -> None:
              for p in v['paths']]
     assert len(paths) >= 8
     first: dict[str, Any] = {}
+    tfs: list[Any] = []
     with AnyReader([bag], default_typestore=get_typestore(Stores.ROS2_KILTED)) as reader:
         for conn, _, raw in reader.messages():
-            if conn.topic not in first:
-                first[conn.topic] = reader.deserialize(raw, conn.msgtype)
+            if conn.topic not in first or conn.topic == '/tf':
+                msg = reader.deserialize(raw, conn.msgtype)
+                first.setdefault(conn.topic, msg)
+                if conn.topic == '/tf':
+                    tfs.append(msg)
     for path in paths:
         topic, _, fields = path.partition('.')
         value: Any = first[topic]
@@ -291,6 +295,11 @@ def check_the_foxglove_layout_reads_the_bag(bag: Path) -> None:
     urdf_layer, = (v for v in scene['layers'].values() if v['layerId'] == 'foxglove.Urdf')
     urdf = ET.fromstring(first[urdf_layer['topic']].data)
     links = {el.get('name') for el in urdf.findall('link')}
-    children = {x.child_frame_id: x.header.frame_id for x in first['/tf'].transforms}
+    children = {x.child_frame_id: x.header.frame_id for tf in tfs for x in tf.transforms}
     assert set(children) == links  # base_link from odom (followTf), the rest from the joints
     assert children['base_link'] == scene['followTf'] == 'odom'
+    # odom -> base_link comes from the odom sample of the state's stamp: only a state whose
+    # odom sample was lost on the way to the bag lacks it.
+    without_odom = [tf for tf in tfs if 'base_link' not in {x.child_frame_id
+                                                            for x in tf.transforms}]
+    assert len(without_odom) <= 0.01 * len(tfs), f'{len(without_odom)} of {len(tfs)}'

@@ -260,7 +260,8 @@ def only_prefixes(monkeypatch: pytest.MonkeyPatch, *prefixes: Path) -> None:
 
 #: OpaqueFunctions of the launch file that build actions at launch time from the arguments
 #: (and do nothing else): run with the default arguments when the file's decisions are recorded.
-BUILDERS = ('state_publisher_of_the_vehicle',)
+BUILDERS = ('state_publisher_of_the_vehicle', 'sim_node_of_the_world',
+            'controllers_of_the_fleet')
 
 
 def expanded(entities: list[Recorded], configurations: dict[str, str] | None = None
@@ -268,6 +269,7 @@ def expanded(entities: list[Recorded], configurations: dict[str, str] | None = N
     """``entities`` plus what the launch-time builders among them return (default arguments)."""
     share = Path(get_package_share_directory(PACKAGE))
     context = Context({'vehicle': str(share / 'config' / 'monowheel.yaml'), 'namespace': '',
+                       'fleet': '', 'controller': str(share / 'config' / 'controller.yaml'),
                        **(configurations or {})})
     more: list[Recorded] = []
     for e in by_kind(entities, 'OpaqueFunction'):
@@ -405,7 +407,7 @@ def test_end_launch_fails_the_launch_on_a_non_zero_status():
 
 
 GOOD_ARGUMENTS = {'teleop': 'false', 'record': 'False', 'description': 'true', 'rviz': '1',
-                  'use_sim_time': 'TRUE', 'namespace': ''}
+                  'use_sim_time': 'TRUE', 'namespace': '', 'fleet': ''}
 
 
 def test_a_missing_parameter_file_stops_the_launch_before_anything_starts(tmp_path):
@@ -760,8 +762,64 @@ def test_the_robot_description_is_the_vehicle_file_s(tmp_path, monkeypatch, own_
     with mock.patch.dict(sys.modules, recorder_modules()):
         check = runpy.run_path(str(LAUNCH_FILE))['check_arguments']
         arguments = {'vehicle': str(path), 'controller': str(path), 'teleop': 'false',
-                     'record': 'false', 'rviz': 'false', 'use_sim_time': 'true'}
+                     'record': 'false', 'rviz': 'false', 'use_sim_time': 'true', 'fleet': ''}
         check(Context({**arguments, 'description': 'false', 'namespace': 'other'}))
         with pytest.raises(RuntimeError, match=r'no section for node /other/sim_node'):
             check(Context({**arguments, 'description': 'true', 'namespace': 'other'}))
         check(Context({**arguments, 'description': 'true', 'namespace': 'mw1'}))
+
+
+def test_a_fleet_is_one_world_with_a_controller_and_a_description_per_vehicle(
+        tmp_path, monkeypatch, own_prefix):
+    # fleet:= becomes sim_node's vehicles (one world, one /clock); each vehicle of it gets
+    # its controller_node and robot_state_publisher (with its URDF) in its namespace.
+    from monowheel_sim.config import load_vehicle, render_parameter_file
+    from monowheel_sim.config.description import render_urdf
+    from monowheel_sim.model import MonowheelParams
+
+    only_prefixes(monkeypatch, fake_package(tmp_path, 'robot_state_publisher',
+                                            'robot_state_publisher'))
+    files = {}
+    for name, radius in (('b', 0.8), ('c', 0.9)):
+        files[name] = tmp_path / f'{name}.yaml'
+        files[name].write_text(render_parameter_file(MonowheelParams(wheel_radius=radius)),
+                               encoding='utf-8')
+    fleet = f'/mw2={files["b"]}, /mw3={files["c"]}'
+    entities = build_recorded({'fleet': fleet, 'description': 'true'})
+    sims = [n for n in by_kind(entities, 'Node') if n.kwargs.get('executable') == 'sim_node']
+    assert len(sims) == 1
+    assert sims[0].kwargs['parameters'][1] == {
+        'vehicles': [f'/mw2={files["b"]}', f'/mw3={files["c"]}']}
+    groups = [g for g in by_kind(entities, 'GroupAction')
+              if by_kind(list(recorded_entities(g)), 'PushRosNamespace')
+              and by_kind(list(recorded_entities(g)), 'PushRosNamespace')[0].args[0]
+              in ('/mw2', '/mw3')]
+    assert len(groups) == 2
+    for group, (ns, name) in zip(groups, (('/mw2', 'b'), ('/mw3', 'c')), strict=True):
+        inner = list(recorded_entities(group))
+        assert by_kind(inner, 'PushRosNamespace')[0].args[0] == ns
+        assert [r.args for r in by_kind(inner, 'SetRemap')] == [('/tf', 'tf'),
+                                                               ('/tf_static', 'tf_static')]
+        controller, = [n for n in by_kind(inner, 'Node')
+                       if n.kwargs.get('executable') == 'controller_node']
+        assert controller.kwargs['parameters'][0] == str(files[name])
+        publisher, = [n for n in by_kind(inner, 'Node')
+                      if n.kwargs.get('package') == 'robot_state_publisher']
+        urdf = publisher.kwargs['parameters'][0]['robot_description']
+        assert urdf == render_urdf(load_vehicle(files[name], f'{ns}/sim_node'),
+                                   source=str(files[name]))
+    # Without a fleet, sim_node has its vehicle file alone.
+    sims = [n for n in by_kind(build_recorded(), 'Node')
+            if n.kwargs.get('executable') == 'sim_node']
+    assert len(sims[0].kwargs['parameters']) == 1
+    # A bad entry or a missing file ends the launch before anything starts, in one line.
+    with mock.patch.dict(sys.modules, recorder_modules()):
+        check = runpy.run_path(str(LAUNCH_FILE))['check_arguments']
+    arguments = {'vehicle': str(files['b']), 'controller': str(files['b']), **GOOD_ARGUMENTS}
+    check(Context({**arguments, 'fleet': fleet}))
+    for bad, words in (('mw2=x.yaml', "'mw2' is not a namespace"),
+                       (f'/mw2={tmp_path / "none.yaml"}', 'none.yaml'),
+                       (f'/mw2={files["b"]} /mw2={files["c"]}', '/mw2 is given twice')):
+        with pytest.raises(RuntimeError, match=re.escape(words)) as err:
+            check(Context({**arguments, 'fleet': bad}))
+        assert '\n' not in str(err.value)

@@ -138,21 +138,21 @@ def test_a_reset_that_cannot_start_reports_failure() -> None:
     sim = SimNode('reset_probe', context=context)
     try:
         good = sim.options
-        sim._inbox.call(lambda: sim._sim.command('torque', 1.0))  # on the sim's writer
+        sim._inbox.call(lambda: sim._own.sim.command('torque', 1.0))  # on the sim's writer
         # Values that validation refuses: the node's own check is bypassed on purpose, to reach
         # the path that a reset takes if its first step fails (e.g. a non-finite result).
         # (A copy of the vehicle's options with the field set past __post_init__'s check.)
         bad = copy.copy(good.vehicle)
         object.__setattr__(bad, 'initial_theta2_dot', 1e300)
-        sim._opts = SimOptions(good.world, bad)
+        sim._own.opts = SimOptions(good.world, bad)
         response = sim._on_reset(Trigger.Request(), Trigger.Response())
         assert not response.success
         assert 'reset refused' in response.message
         assert 'the first step from this state' in response.message
-        assert sim._sim.torque.value == 1.0  # nothing was reset: the command still holds
-        assert sim._sim.torque.received_step is not None
-        assert sim._sim.failure is None
-        sim._opts = good
+        assert sim._own.sim.torque.value == 1.0  # nothing was reset: the command still holds
+        assert sim._own.sim.torque.received_step is not None
+        assert sim._own.sim.failure is None
+        sim._own.opts = good
         assert sim._on_reset(Trigger.Request(), Trigger.Response()).success
     finally:
         sim.destroy_node()

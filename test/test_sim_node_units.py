@@ -122,7 +122,12 @@ def test_rendered_parameter_file_round_trips(tmp_path: Path) -> None:
     opts = check_sim_node({k: v for k, v in values.items() if k in SIM_NODE_OPTION_NAMES})
     assert opts.world.real_time_factor == 0.0
     assert opts.vehicle.variant == 'full' and opts.world.publish_clock is True
-    assert list(SIM_NODE_OPTION_NAMES) == [k for k in values if k in SIM_NODE_OPTION_NAMES]
+    # Every option in order, but vehicles: rcl gives an empty list no type, so its line is an
+    # example (commented out), and its default is the empty tuple.
+    assert [n for n in SIM_NODE_OPTION_NAMES if n != 'vehicles'] == [
+        k for k in values if k in SIM_NODE_OPTION_NAMES]
+    assert opts.world.vehicles == ()
+    assert "    # vehicles: ['/mw2=vehicle_b.yaml']" in path.read_text(encoding='utf-8')
 
 
 def test_interfaces_doc_table_is_up_to_date() -> None:
@@ -157,11 +162,16 @@ def test_stepper_reproduces_simulate_with_commands_and_timeouts() -> None:
     assert sim.torque.timed_out and sim.brake.timed_out
 
 
-def test_run_in_chunks_is_step_by_step() -> None:
-    """Stepper.run(n), the node's hot path, gives exactly the states of n calls of step()."""
+@pytest.mark.parametrize('compiled', [False, True])
+def test_run_in_chunks_is_step_by_step(compiled: bool) -> None:
+    """Stepper.run(n), the node's hot path, gives exactly the states of n calls of step().
+
+    Also with the compiled step (``compiled_physics``): bit for bit the CPython steps, through
+    a brake lock and a timeout inside a chunk.
+    """
     script = {0: ('torque', 9.0), 130: ('brake', 40.0), 137: ('torque', -2.0)}
     one = Stepper(MODEL, 1e-3, (0.0, 0.0, 0.0, 0.0), cmd_timeout=0.05)
-    chunked = Stepper(MODEL, 1e-3, (0.0, 0.0, 0.0, 0.0), cmd_timeout=0.05)
+    chunked = Stepper(MODEL, 1e-3, (0.0, 0.0, 0.0, 0.0), cmd_timeout=0.05, compiled=compiled)
     for k in range(300):
         if k in script:
             one.command(*script[k])
@@ -175,8 +185,10 @@ def test_run_in_chunks_is_step_by_step() -> None:
             assert chunked.torque.timed_out
     assert (chunked.k, chunked.state, chunked.last_request) == (one.k, one.state, one.last_request)
     assert chunked.torque.timed_out and chunked.brake.timed_out
-    frozen = Stepper(MODEL, 1e-3, (0.0, 0.0, 0.0, 1e200))
+    assert all(type(v) is float for v in chunked.state)
+    frozen = Stepper(MODEL, 1e-3, (0.0, 0.0, 0.0, 1e200), compiled=compiled)
     assert frozen.run(5) == 0 and frozen.k == 0 and 'step 0' in (frozen.failure or '')
+    assert frozen.state == (0.0, 0.0, 0.0, 1e200)  # the last finite state is kept
 
 
 def test_bad_commands_are_rejected_and_the_last_valid_one_kept() -> None:

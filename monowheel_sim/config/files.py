@@ -179,8 +179,13 @@ def _option_lines(declared: tuple[Option, ...], values: Mapping[str, Any]) -> li
     width = max(len(o.name) for o in declared)
     lines = []
     for o in declared:
-        value = yaml_scalar(o.check(values.get(o.name, o.default)))
+        checked = o.check(values.get(o.name, o.default))
         ro = ', read-only' if o.read_only else ''
+        if checked == ():  # rcl gives an empty list no type: the line is an example
+            lines.append(f'    # {o.name}: [\'/mw2=vehicle_b.yaml\']  '
+                         f'# [{o.unit}] {o.description} ({o.rule_text}{ro}; default: none)')
+            continue
+        value = yaml_scalar(checked)
         lines.append(f'    {o.name + ":":<{width + 1}} {value:<20} '
                      f'# [{o.unit}] {o.description} ({o.rule_text}{ro})')
     return lines

@@ -14,20 +14,50 @@
 """The world's options: time, /clock and pacing (one declaration each).
 
 The world owns time: one physics rate, one real-time factor, one ``/clock``. ``sim_node`` is a
-world with one vehicle, so its parameters are these plus the vehicle's
-(:mod:`monowheel_sim.config.vehicle`). This module does not import ROS.
+world with its own vehicle, so its parameters are these plus the vehicle's
+(:mod:`monowheel_sim.config.vehicle`); ``vehicles`` adds more, each ``NAMESPACE=FILE``
+(:func:`fleet`). This module does not import ROS.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+import re
 from typing import ClassVar
 
 from ..model.errors import ParameterError
 from ..model.integrator import MAX_STEP
 from .options import Options, option
 
-__all__ = ['WorldOptions']
+__all__ = ['WorldOptions', 'fleet']
+
+#: A ROS namespace as rcl accepts one: absolute, tokens of letters, digits and underscores,
+#: not starting with a digit, separated by single slashes.
+_NAMESPACE = re.compile(r'(/[A-Za-z_][A-Za-z0-9_]*)+')
+
+
+def fleet(entries: tuple[str, ...]) -> tuple[tuple[str, str], ...]:
+    """Return the ``(namespace, file)`` pairs of ``vehicles`` entries ``NAMESPACE=FILE``.
+
+    Raises :class:`ParameterError` naming the entry: no ``=``, a namespace rcl would refuse
+    (absolute, ``[A-Za-z_][A-Za-z0-9_]*`` tokens), an empty file, or a namespace twice.
+    """
+    out: list[tuple[str, str]] = []
+    for entry in entries:
+        ns, sep, path = entry.partition('=')
+        ns, path = ns.strip(), path.strip()
+        if not sep or not path:
+            msg = f'vehicles: {entry!r}: expected NAMESPACE=FILE, e.g. /mw2=vehicle_b.yaml'
+            raise ParameterError(msg)
+        if not _NAMESPACE.fullmatch(ns):
+            msg = (f'vehicles: {entry!r}: {ns!r} is not a namespace (absolute, tokens of '
+                   'letters, digits and underscores, e.g. /mw2 or /fleet/mw2)')
+            raise ParameterError(msg)
+        if any(ns == seen for seen, _ in out):
+            msg = f'vehicles: {ns} is given twice'
+            raise ParameterError(msg)
+        out.append((ns, path))
+    return tuple(out)
 
 
 def _rate(default: float, what: str, *, read_only: bool = False) -> float:
@@ -67,9 +97,18 @@ class WorldOptions(Options):
     start_paused: bool = option(
         'bool', False, '-', 'start paused at step 0 (~/pause false starts it), so that a '
         'recorder or a controller can connect before sim time moves', read_only=True)
+    compiled_physics: bool = option(
+        'bool', False, '-', 'step every vehicle with the numba-compiled step (CompiledVehicle): '
+        'bit for bit the same states, at a fraction of the CPU; it compiles, or loads its '
+        'cache, at start-up (bench/RESULTS.md)', read_only=True)
+    vehicles: tuple[str, ...] = option(
+        'string_array', (), '-', 'more vehicles in this world, each NAMESPACE=FILE (a vehicle '
+        'file read as NAMESPACE/sim_node reads it); stepped with this node\'s own vehicle, '
+        'at its physics rate; set at run time to add (spawn) or remove (kill) vehicles')
 
     def check_rules(self) -> None:
-        """Check the clock rate against the physics rate."""
+        """Check the clock rate against the physics rate, and the ``vehicles`` entries."""
+        fleet(self.vehicles)
         if self.clock_rate_hz > self.physics_rate_hz:
             msg = (f'clock_rate_hz: must be <= physics_rate_hz ({self.physics_rate_hz!r} Hz), '
                    f'got {self.clock_rate_hz!r}')

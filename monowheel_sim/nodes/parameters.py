@@ -39,11 +39,17 @@ from rcl_interfaces.msg import (
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from ..config import SIM_NODE_OPTIONS, Option, parameters_for_node, read_parameter_files
+from ..config import (
+    SIM_NODE_OPTIONS,
+    Option,
+    VehicleOptions,
+    parameters_for_node,
+    read_parameter_files,
+)
 from ..config.rcl_yaml import rcl_scalar, rcl_value
 from ..model import PARAMETER_SPECS, ParameterError, ParamSpec
 
-__all__ = ['BUILTIN_NAMES', 'SIM_PARAMETERS', 'NodeParameters', 'is_builtin',
+__all__ = ['BUILTIN_NAMES', 'SIM_PARAMETERS', 'VEHICLE_PARAMETERS', 'NodeParameters', 'is_builtin',
            'shadowed_override']
 
 #: Parameters every rclpy node may have besides ours (declared by rclpy itself).
@@ -88,6 +94,8 @@ class NodeParameters:
         self.double_names = frozenset(
             [s.name for s in vehicle_specs]
             + [o.name for o in self.options if o.kind == 'double'])
+        self.string_array_names = frozenset(o.name for o in self.options
+                                            if o.kind == 'string_array')
 
     def descriptor(self, name: str) -> ParameterDescriptor:
         """Return the ParameterDescriptor of parameter ``name`` (vehicle or node)."""
@@ -155,9 +163,14 @@ class NodeParameters:
             value = self.validate(name, value)
             # rclpy stores sequences as lists (a tuple would be refused).
             ros_value = list(value) if isinstance(value, tuple) else value
-            # (An empty list declares as a byte array, rclpy's reading of []; read-only.)
-            node.declare_parameter(name, ros_value, self.descriptor(name),
-                                   ignore_override=True)
+            if ros_value == [] and name in self.string_array_names:
+                # rclpy types a bare [] as a byte array: declare the type, then the value.
+                node.declare_parameter(name, Parameter.Type.STRING_ARRAY, self.descriptor(name),
+                                       ignore_override=True)
+                node.set_parameters([Parameter(name, Parameter.Type.STRING_ARRAY, [])])
+            else:
+                node.declare_parameter(name, ros_value, self.descriptor(name),
+                                       ignore_override=True)
             values[name] = value
         for name in self.ignored:
             if node.has_parameter(name):
@@ -169,10 +182,15 @@ class NodeParameters:
 
         An integer, and a string that rcl reads as a number: ``ros2 param set NODE x 1e-05``
         and ``ros2 param load`` type values with YAML 1.1, to which ``1e-05`` is a string,
-        while rcl (and so a parameter file) reads it as the double 1e-05.
+        while rcl (and so a parameter file) reads it as the double 1e-05. Likewise an empty
+        list for a string-array parameter (``ros2 param set NODE vehicles "[]"`` sends a bool
+        array, rclpy's ``[]`` is a byte array) becomes the empty string array.
         """
         out = []
         for p in parameters:
+            if (p.name in self.string_array_names and p.type_ != Parameter.Type.STRING_ARRAY
+                    and isinstance(p.value, (list, tuple)) and len(p.value) == 0):
+                p = Parameter(p.name, Parameter.Type.STRING_ARRAY, [])
             if p.name in self.double_names:
                 if p.type_ == Parameter.Type.INTEGER:
                     p = Parameter(p.name, Parameter.Type.DOUBLE, float(p.value))
@@ -217,3 +235,6 @@ def shadowed_override(node: Node, rule: str, files: Iterable[str]) -> str | None
 
 #: sim_node's parameters: the vehicle's, the world's and the vehicle's own options.
 SIM_PARAMETERS = NodeParameters('sim_node', SIM_NODE_OPTIONS)
+#: The parameters of each of a world's ``vehicles`` (a node of its own in sim_node's
+#: process): the vehicle's and its own options; the world's are the world node's.
+VEHICLE_PARAMETERS = NodeParameters('sim_node', VehicleOptions.declarations())

@@ -32,7 +32,7 @@ from ..world.stepper import Stepper
 from .interfaces import HARDWARE_ID, status_name
 from .messages import diagnostic_status
 
-__all__ = ['Totals', 'Window', 'statuses']
+__all__ = ['Totals', 'Window', 'statuses', 'vehicle_statuses']
 
 _OK, _WARN, _ERROR = DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR
 
@@ -94,7 +94,13 @@ def statuses(node_name: str, now_ns: int, window: Window, ticks: TickStats, pace
             'publish_failures_total': totals.publish_failures,
             'cpu_s_per_sim_s': cpu / sim_s if sim_s > 0 else 0.0,
         })
-    return [timing, _commands(node_name, window, sim, model, totals),
+    return [timing, *vehicle_statuses(node_name, window, sim, model, totals)]
+
+
+def vehicle_statuses(node_name: str, window: Window, sim: Stepper, model: MonowheelModel,
+                     totals: Totals) -> list[DiagnosticStatus]:
+    """Return the commands and vehicle statuses of one vehicle (named after its node)."""
+    return [_commands(node_name, window, sim, model, totals),
             _vehicle(node_name, window, sim, model, totals)]
 
 

@@ -20,6 +20,11 @@ in ``docs/ros_interfaces.md``; in short:
 * The node owns time. Physics advances in whole steps of ``dt = 1/physics_rate_hz`` (the
   :class:`~monowheel_sim.world.stepper.Stepper`); sim time is ``k * dt`` for the integer step
   counter ``k``, published on ``/clock`` and used for every stamp.
+* A world of vehicles: the node's own (its namespace, its parameters) and one per entry
+  ``NAMESPACE=FILE`` of ``vehicles``, each a :class:`~monowheel_sim.nodes.sim_vehicle.Vehicle`
+  on a node ``NAMESPACE/sim_node`` of its own in this process (its topics and parameters, read
+  from FILE as that node would). Every vehicle takes the same steps; ``vehicles`` changed at
+  run time adds (spawns) and removes (kills) them between two steps.
 * One writer: a pacing thread of its own advances the simulation, latches the commands,
   applies resets, pauses and parameter changes, and publishes. The executor's thread only
   records what arrived, with its arrival time, in the :class:`~monowheel_sim.world.inbox.Inbox`
@@ -48,7 +53,7 @@ in ``docs/ros_interfaces.md``; in short:
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 import contextlib
 import dataclasses
 from fractions import Fraction
@@ -59,39 +64,36 @@ import time
 from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray
-from geometry_msgs.msg import PoseStamped, WrenchStamped
-from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
-from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock as ClockMsg
-from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64
 from std_srvs.srv import SetBool, Trigger
-from visualization_msgs.msg import MarkerArray
 
-from ..config import SIM_NODE_OPTION_NAMES, VehicleOptions, WorldOptions, check_sim_node
-from ..model import PARAMETER_NAMES, MonowheelModel, MonowheelParams, ParameterError, State
-from ..model.integrator import advance
-from ..model.measures import frame_angle, slip_margin
+from ..config import SIM_NODE_OPTION_NAMES, VehicleOptions, WorldOptions, load_parameter_file
+from ..config.world import fleet
+from ..model import ParameterError
 from ..world.inbox import Arrival, Inbox, InboxClosedError
 from ..world.lockstep import Lockstep
 from ..world.pacing import Pacer
-from ..world.stepper import CommandError, Stepper
 from . import messages, sim_diagnostics
-from .interfaces import (
-    DIAGNOSTICS_TOPIC,
-    QOS_CLOCK,
-    QOS_COMMAND,
-    QOS_STATE,
-    QOS_TF,
-)
-from .parameters import SIM_PARAMETERS, is_builtin
+from .interfaces import DIAGNOSTICS_TOPIC, QOS_CLOCK, QOS_STATE
+from .parameters import SIM_PARAMETERS, VEHICLE_PARAMETERS, is_builtin
 from .runner import spin_node
+from .sim_vehicle import (
+    COMMAND_TOPICS,
+    SimOptions,
+    Vehicle,
+    checked_vehicle,
+    first_state,
+    keep_wheel_centre,
+    sim_options,
+    vehicle_options,
+)
 
-__all__ = ['MAX_CATCH_UP_S', 'SimNode', 'main']
+__all__ = ['COMMAND_TOPICS', 'MAX_CATCH_UP_S', 'SimNode', 'SimOptions', 'first_state',
+           'keep_wheel_centre', 'main']
 
 #: Most sim time one wake-up may integrate to catch up with the wall clock [s].
 MAX_CATCH_UP_S = 0.1
@@ -101,23 +103,46 @@ MAX_CATCH_UP_S = 0.1
 #: it. The executor polls (a timer); the pacing thread only reads the last poll.
 GRAPH_POLL_S = 0.05
 DIAGNOSTICS_PERIOD_NS = 1_000_000_000
-REJECT_LOG_PERIOD_NS = 1_000_000_000  # at most one rejected-command warning per stream per s
-#: The two couples of ``cmd_couples`` (sensor_msgs/JointState ``name`` / ``effort``), named
-#: as in ``powertrain_states``.
-COUPLE_NAMES = {'engine': 'torque', 'brake': 'brake'}
 #: How long a service or parameter change waits for the pacing thread's answer [s].
 ANSWER_TIMEOUT_S = 10.0
-#: The command topics whose publishers are lockstep's controllers.
-COMMAND_TOPICS = ('cmd_torque', 'cmd_brake', 'cmd_couples')
 #: While lockstep waits, the publisher counts are polled this often at least [s].
 LOCKSTEP_POLL_S = 0.05
 #: How long destroy_node waits for the pacing thread [s].
 THREAD_JOIN_TIMEOUT_S = 5.0
-RCLError = _rclpy.RCLError  # the middleware's error type (public in neither distribution)
+_WORLD_NAMES = frozenset(WorldOptions.names())
+
+
+def _refused(exc: KeyError | ParameterError) -> SetParametersResult:
+    """Return the answer of an on-set callback to a refused change: its reason."""
+    reason = f'{exc.args[0]}: unknown parameter' if isinstance(exc, KeyError) else str(exc)
+    return SetParametersResult(successful=False, reason=reason)
+
+
+@dataclasses.dataclass(frozen=True)
+class GraphPoll:
+    """One poll of the graph by the executor (sim_node's ``_on_graph_poll``)."""
+
+    clock: bool  #: whether /clock has a subscriber
+    #: per vehicle (by its node's full name): whether each of its polled publishers has one
+    subscribed: dict[str, tuple[bool, ...]]
+    publishers: dict[str, int]  #: the command topics' publisher counts (lockstep only)
+
+
+@dataclasses.dataclass(frozen=True)
+class FleetVehicle:
+    """A vehicle of ``vehicles``: its namespace, file, node and :class:`Vehicle`."""
+
+    namespace: str
+    path: str
+    node: Node
+    vehicle: Vehicle
 
 
 class SimNode(Node):
-    """The simulation node: time loop, command subscribers, state publishers and services."""
+    """The world: time, /clock, pause, reset and stepping, for its vehicles (module docstring).
+
+    The node's own vehicle is ``vehicles[0]`` (its topics in the node's namespace).
+    """
 
     def __init__(self, node_name: str = 'sim_node', *, parameter_files: Sequence[str] = (),
                  overrides: Sequence[str] = (), **kwargs: Any) -> None:
@@ -125,8 +150,9 @@ class SimNode(Node):
 
         ``parameter_files`` are the ``--params-file`` s given (each must give the node
         something), ``overrides`` the ``-p`` rules (each must take effect). Raises
-        :class:`~monowheel_sim.model.ParameterError` for an invalid parameter, a parameter
-        file that gives the node nothing or an override that a file shadows.
+        :class:`~monowheel_sim.model.ParameterError` for an invalid parameter (of the node or
+        of a vehicle file of ``vehicles``), a parameter file that gives the node nothing or an
+        override that a file shadows.
         """
         # Set first: rclpy may call destroy_node() on a node whose __init__ raised.
         self._wake = threading.Event()  # interrupts the pacing thread's sleep
@@ -136,52 +162,24 @@ class SimNode(Node):
         self._stopping = False
         self._thread: threading.Thread | None = None
         self._thread_error: BaseException | None = None
+        self._fleet: tuple[FleetVehicle, ...] = ()
         super().__init__(node_name, automatically_declare_parameters_from_overrides=True,
                          **kwargs)
         values = SIM_PARAMETERS.declare_all(self, parameter_files, overrides)
         self._values = values
-        self._opts = _options({n: values[n] for n in SIM_NODE_OPTION_NAMES})
-        vehicle = MonowheelParams.from_mapping({n: values[n] for n in PARAMETER_NAMES})
-        opts = self._opts
-        self._model = MonowheelModel(vehicle, opts.variant)
-        self._sim = Stepper(self._model, opts.dt, first_state(self._model, opts),
-                            opts.cmd_timeout)
+        self._opts = opts = sim_options({n: values[n] for n in SIM_NODE_OPTION_NAMES})
+        self._k = 0  # the world's step: every vehicle's (but one that failed in it)
         step_ns = Fraction(1_000_000_000) / Fraction(opts.physics_rate_hz)
         self._step_ns_num, self._step_ns_den = step_ns.numerator, step_ns.denominator
-        self._frames = messages.Frames(opts.odom_frame_id, opts.base_frame_id,
-                                       opts.contact_frame_id)
-        self._msgs = messages.StateMessages(self._model, self._frames)
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)  # CLOCK_MONOTONIC
-        self._set_streams()
-
+        for ns, path in fleet(opts.vehicles):  # a bad vehicle file: one line, nothing made
+            self._vehicle_file(ns, path)
+        self._own = Vehicle(self, self, values, opts, 0)
+        #: Every vehicle, the node's own first; replaced whole (the executor reads it).
+        self._vehicles: tuple[Vehicle, ...] = (self._own,)
         self._pub_clock = (self.create_publisher(ClockMsg, '/clock', QOS_CLOCK)
                            if opts.publish_clock else None)
-        self._pub_joints = self.create_publisher(JointState, 'joint_states', QOS_STATE)
-        self._pub_powertrain = self.create_publisher(JointState, 'powertrain_states', QOS_STATE)
-        self._pub_odom = self.create_publisher(Odometry, 'odom', QOS_STATE)
-        self._pub_wheel = self.create_publisher(PoseStamped, 'wheel_pose', QOS_STATE)
-        self._pub_wrench = self.create_publisher(WrenchStamped, 'contact_wrench', QOS_STATE)
-        self._pub_markers = self.create_publisher(MarkerArray, 'markers', QOS_STATE)
         self._pub_diag = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, QOS_STATE)
-        self._state_streams: tuple[tuple[Any, Any], ...] = (
-            (self._pub_joints, self._msgs.joint_state),
-            (self._pub_powertrain, self._msgs.powertrain_state),
-            (self._pub_odom, self._msgs.odometry),
-            (self._pub_wheel, self._msgs.wheel_pose),
-            (self._pub_wrench, self._msgs.contact_wrench),
-        )
-        if opts.publish_tf and messages.TF_AVAILABLE:  # odom -> base_link, stamped like odom
-            pub_tf = self.create_publisher(messages.TFMessage, '/tf', QOS_TF)
-            self._state_streams += ((pub_tf, self._msgs.tf),)
-        elif opts.publish_tf:
-            self.get_logger().info('/tf is off: tf2_msgs is not installed (odom carries the '
-                                   'same odom -> base_link pose)')
-        # Polled for subscribers: the state streams, then markers and /clock (if published).
-        self._polled = (*(pub for pub, _ in self._state_streams), self._pub_markers,
-                        *(() if self._pub_clock is None else (self._pub_clock,)))
-        self.create_subscription(Float64, 'cmd_torque', self._on_torque, QOS_COMMAND)
-        self.create_subscription(Float64, 'cmd_brake', self._on_brake, QOS_COMMAND)
-        self.create_subscription(JointState, 'cmd_couples', self._on_couples, QOS_COMMAND)
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.create_service(SetBool, '~/pause', self._on_pause)
         self.create_service(Trigger, '~/step', self._on_step)
@@ -190,27 +188,27 @@ class SimNode(Node):
         self.add_on_set_parameters_callback(self._validate_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
 
-        # Run-time statistics (diagnostics) and pacing state.
         self._paused = False
-        self._reported_failure = False
-        self._totals = sim_diagnostics.Totals()
-        self._reject_logged: dict[str, int] = {}
         now = self._now_ns()
-        self._window = sim_diagnostics.Window(now, 0)
         self._diagnostics_due_ns = now + DIAGNOSTICS_PERIOD_NS
+        self._window_wall_ns = now
+        self._paused_ns = 0  # wall time paused in the diagnostics window
         self._pause_start_ns: int | None = None
         self._thread_failed = self.create_guard_condition(self._raise_thread_error)
-        self._lockstep = (Lockstep([self.resolve_topic_name(t) for t in COMMAND_TOPICS],
+        self._lockstep = (Lockstep(self._own.command_topics,
                                    round(opts.lockstep_timeout_s * 1e9), self._now_ns)
                           if opts.lockstep else None)
         self._lockstep_last_ns: int | None = None  # wall time the last locked period began
+        self._halt = False  # set at a boundary where the lockstep world waits: _run stops
+        # The fleet at start-up: a bad vehicle file ends the start with one line.
+        self._fleet = tuple(self._spawn(ns, path) for ns, path in fleet(opts.vehicles))
+        self._set_vehicles(self._fleet)
         # The graph as the executor last polled it (GraphPoll), replaced whole: the pacing
         # thread makes no graph query of its own (its only middleware calls are publishes).
         self._graph = self._poll_graph()
         self.create_timer(GRAPH_POLL_S, self._on_graph_poll, clock=self._steady)
-        self._halt = False  # set at a boundary where the lockstep world waits: _run stops
         if self._lockstep is None:
-            self._publish_boundaries(self._sim.k, force=True)
+            self._publish_boundaries(self._k, force=True)
         # (In lockstep the first state is published once a controller is there to answer it.)
         if opts.start_paused:
             self._paused = True
@@ -223,6 +221,134 @@ class SimNode(Node):
             f'simulating the {opts.variant} model at {opts.physics_rate_hz:g} Hz, '
             f'real-time factor {opts.real_time_factor:g}, publishing at '
             f'{opts.publish_rate_hz:g} Hz')
+        for f in self._fleet:
+            self._log_spawn(f)
+
+    # ------------------------------------------------------------------ the fleet
+
+    def _vehicle_file(self, ns: str, path: str
+                      ) -> tuple[dict[str, Any], SimOptions, list[str]]:
+        """Read and check the vehicle file ``path`` as ``ns/sim_node`` reads it.
+
+        Returns the vehicle's parameter values (without the world's options), its options,
+        and a warning for each world option the file sets otherwise than this world (a copy
+        of the default file has them all; the world's values hold). Raises
+        :class:`ParameterError` naming the file: unreadable, nothing for the node, an unknown
+        or invalid parameter, or (in lockstep) a publish rate other than the world's own
+        vehicle's.
+        """
+        own_ns = self.get_namespace()
+        if ns == own_ns:
+            msg = f'vehicles: {ns}={path}: {ns} is the namespace of this node\'s own vehicle'
+            raise ParameterError(msg)
+        raw = load_parameter_file(path, f'{ns}/sim_node')
+        world = self._opts.world
+        values: dict[str, Any] = {}
+        notes: list[str] = []
+        for name, value in raw.items():
+            if name in _WORLD_NAMES:
+                try:
+                    given = WorldOptions.declaration(name).check(value)
+                except ParameterError as exc:
+                    raise ParameterError(f'{path}: {exc}') from None
+                ours = getattr(world, name)
+                if given != ours:
+                    notes.append(f'{path}: {name} = {value!r} is a world option: the world\'s '
+                                 f'{ours!r} holds for {ns}/sim_node')
+                continue
+            if name not in VEHICLE_PARAMETERS.known_names:
+                msg = f'{path}: {name}: unknown parameter for {ns}/sim_node'
+                raise ParameterError(msg)
+            try:
+                values[name] = VEHICLE_PARAMETERS.validate(name, value)
+            except ParameterError as exc:
+                raise ParameterError(f'{path}: {exc}') from None
+        for name in VEHICLE_PARAMETERS.specs:
+            values.setdefault(name, VEHICLE_PARAMETERS.default(name))
+        try:
+            opts = vehicle_options({n: values[n] for n in VehicleOptions.names()}, world)
+            checked_vehicle(values, opts)
+        except ParameterError as exc:
+            raise ParameterError(f'{path}: {exc}') from None
+        self._check_lockstep_rate(opts, f'{path}: ')
+        return values, opts, notes
+
+    def _check_lockstep_rate(self, opts: SimOptions, where: str) -> None:
+        own = self._opts
+        if own.lockstep and opts.publish_rate_hz != own.publish_rate_hz:
+            msg = (f'{where}publish_rate_hz = {opts.publish_rate_hz!r}: in lockstep every '
+                   f'vehicle publishes at the world\'s period ({own.publish_rate_hz!r} Hz, '
+                   'the own vehicle\'s rate)')
+            raise ParameterError(msg)
+
+    def _spawn(self, ns: str, path: str) -> FleetVehicle:
+        """Create the node and the vehicle of entry ``ns=path`` (executor thread, or start)."""
+        values, opts, notes = self._vehicle_file(ns, path)
+        for note in notes:
+            self.get_logger().warning(note)
+        node = Node('sim_node', namespace=ns, context=self.context, use_global_arguments=False,
+                    automatically_declare_parameters_from_overrides=True,
+                    parameter_overrides=[Parameter(n, value=v) for n, v in values.items()])
+        try:
+            VEHICLE_PARAMETERS.declare_all(node)
+            vehicle = Vehicle(node, self, values, opts, self._k)
+        except BaseException:
+            node.destroy_node()
+            raise
+        node.add_pre_set_parameters_callback(VEHICLE_PARAMETERS.as_double)
+        node.add_on_set_parameters_callback(
+            lambda ps: self._validate_vehicle_parameters(vehicle, ps))
+        node.add_post_set_parameters_callback(
+            lambda ps: self._apply_vehicle_parameters(vehicle, ps))
+        executor = self.executor
+        if executor is not None:
+            executor.add_node(node)
+        return FleetVehicle(ns, path, node, vehicle)
+
+    def _log_spawn(self, f: FleetVehicle) -> None:
+        k = f.vehicle.joined
+        self.get_logger().info(
+            f'vehicle {f.vehicle.name} from {f.path} joins the world at step {k} '
+            f'(t = {k * self._opts.dt:.6f} s)')
+
+    def _set_vehicles(self, fleet_now: tuple[FleetVehicle, ...]) -> None:
+        """Make ``fleet_now`` the world's vehicles besides its own (pacing thread, or start).
+
+        A vehicle new to the world starts at the world's step.
+        """
+        now = self._now_ns()
+        for f in fleet_now:
+            if f not in self._fleet:
+                f.vehicle.sim.k = f.vehicle.joined = self._k
+                f.vehicle.new_window(now)
+        self._fleet = fleet_now
+        self._vehicles = (self._own, *(f.vehicle for f in fleet_now))
+        if self._lockstep is not None:
+            self._lockstep.set_topics([t for v in self._vehicles for t in v.command_topics])
+        self._set_streams()
+
+    def _on_graph_poll(self) -> None:
+        """Timer (executor thread): replace the graph snapshot the pacing thread reads.
+
+        Graph queries stay on the executor's thread, which also creates and destroys the
+        nodes' entities: the pacing thread holds no node handle but for a publish. A vehicle
+        node created before the node was added to an executor is added here.
+        """
+        executor = self.executor
+        if executor is not None:
+            for f in self._fleet:
+                if f.node.executor is None:
+                    executor.add_node(f.node)
+        self._graph = self._poll_graph()
+
+    def _poll_graph(self) -> GraphPoll:
+        """Query the graph: who subscribes to the vehicles' topics, who publishes commands."""
+        lock = self._lockstep
+        return GraphPoll(
+            self._pub_clock is not None and self._pub_clock.get_subscription_count() > 0,
+            {v.name: tuple(p.get_subscription_count() > 0 for p in v.polled)
+             for v in self._vehicles},
+            {} if lock is None else {t: self.count_publishers(t) for t in lock.topics})
 
     # ------------------------------------------------------------------ time loop
 
@@ -231,20 +357,35 @@ class SimNode(Node):
         """Steady wall time [ns]: CLOCK_MONOTONIC, the clock of rclpy's STEADY_TIME."""
         return time.monotonic_ns()
 
+    def now_ns(self) -> int:
+        """Steady wall time [ns] (the vehicles' clock for their rate limits)."""
+        return time.monotonic_ns()
+
     def stamp_ns(self, k: int) -> int:
         """Sim time of step ``k`` in integer nanoseconds."""
         return k * self._step_ns_num // self._step_ns_den
 
+    def post(self, action: Callable[[], None]) -> None:
+        """Hand ``action`` to the pacing thread, applied at the step of its arrival."""
+        self._inbox.post(action)
+
+    def answer(self, topic: str) -> None:
+        """Count a message on command topic ``topic`` for lockstep (pacing thread)."""
+        if self._lockstep is not None:
+            self._lockstep.answer(topic)
+
     def _set_streams(self) -> None:
+        """Take the world's boundaries: every vehicle's, and /clock's."""
         opts = self._opts
-        self._n_pub = opts.steps_per(opts.publish_rate_hz)
         self._n_clock = opts.steps_per(opts.clock_rate_hz)
-        self._n_markers = opts.steps_per(opts.marker_rate_hz)
-        # Step counts between the boundaries at which something may be published.
-        self._periods = tuple(n for n, on in ((self._n_pub, True),
-                                              (self._n_clock, opts.publish_clock),
-                                              (self._n_markers, opts.publish_markers)) if on)
-        rates = {'physics_rate_hz': opts.physics_rate_hz, 'boundary_steps': self._n_pub,
+        self._n_pub = self._own.n_pub  # the lockstep period
+        periods = {p for v in self._vehicles for p in v.periods}
+        if opts.publish_clock:
+            periods.add(self._n_clock)
+        self._periods = tuple(sorted(periods))
+        # The schedule wakes at every vehicle's publish boundaries.
+        boundary = math.gcd(*(v.n_pub for v in self._vehicles))
+        rates = {'physics_rate_hz': opts.physics_rate_hz, 'boundary_steps': boundary,
                  'real_time_factor': opts.real_time_factor}
         if self._pacer is None:
             self._pacer = Pacer(self._now_ns, max_catch_up_s=MAX_CATCH_UP_S, **rates)
@@ -259,11 +400,13 @@ class SimNode(Node):
 
     def _schedule(self) -> None:
         """(Re)start pacing from now: after start-up, a reset, a resume or a rate change."""
-        self.pacer.restart(self._sim.k)
-        self._wake.set()
+        self.pacer.restart(self._k)
+
+    def _failed(self) -> Vehicle | None:
+        return next((v for v in self._vehicles if v.sim.failure is not None), None)
 
     def _running(self) -> bool:
-        return not self._paused and self._sim.failure is None
+        return not self._paused and self._failed() is None
 
     def _pace(self) -> None:
         """Run the simulation's one writer (the pacing thread's loop) until destroy_node.
@@ -305,7 +448,7 @@ class SimNode(Node):
         """Step to the step ``arrival`` belongs to (real_time_factor > 0), then apply it."""
         if (self._running() and self.pacer.real_time_factor > 0.0
                 and (self._lockstep is None or self._lockstep.mode == 'free')):
-            self._take(self.pacer.steps_due(self._sim.k, arrival.wall_ns))
+            self._take(self.pacer.steps_due(self._k, arrival.wall_ns))
         arrival.run()
 
     def _advance(self) -> float | None:
@@ -320,8 +463,8 @@ class SimNode(Node):
         pacer = self.pacer
         if pacer.real_time_factor > 0.0 and self._scheduled_wake:
             pacer.tick()
-        self._take(pacer.steps_due(self._sim.k))
-        return pacer.sleep_s(self._sim.k)
+        self._take(pacer.steps_due(self._k))
+        return pacer.sleep_s(self._k)
 
     # ------------------------------------------------------------------ lockstep
 
@@ -340,23 +483,24 @@ class SimNode(Node):
         publishers = self._command_publishers()
         if lock.mode == 'start':
             # The first state, once a controller is there and reads joint_states.
-            if lock.registered(publishers) and self._graph.subscribed[0]:  # joint_states
-                self._publish_boundaries(self._sim.k, force=True)
+            own = self._graph.subscribed.get(self._own.name, ())
+            if lock.registered(publishers) and own[:1] == (True,):  # joint_states
+                self._publish_boundaries(self._k, force=True)
                 lock.wait(publishers)
                 self.get_logger().info(
                     f'lockstep: a controller is there, the world waits for its answers from '
-                    f'step {self._sim.k} on')
+                    f'step {self._k} on')
                 return 0.0
             return LOCKSTEP_POLL_S
         verdict = lock.check(publishers)
         if verdict.timed_out:
             self.get_logger().warning(
                 f'lockstep: no answer from every controller within '
-                f'{lock.timeout_ns * 1e-9:g} s at step {self._sim.k} '
+                f'{lock.timeout_ns * 1e-9:g} s at step {self._k} '
                 f'({lock.missing(publishers)}): running free until every controller answers a '
                 f'period again ({lock.timeouts} timeouts so far)')
             self._halt = False
-            self.pacer.restart(self._sim.k)  # free from now, owing nothing
+            self.pacer.restart(self._k)  # free from now, owing nothing
             return 0.0
         if not verdict.go:
             return min(verdict.wait_ns * 1e-9, LOCKSTEP_POLL_S)
@@ -375,7 +519,7 @@ class SimNode(Node):
     def _take_period(self) -> None:
         """Take the steps to the next publish boundary (a lockstep period)."""
         self._halt = False
-        self._run(self._n_pub - self._sim.k % self._n_pub)
+        self._run(self._n_pub - self._k % self._n_pub)
 
     def _lockstep_boundary(self) -> None:
         """At a publish boundary of a lockstep world: wait here (locked), or lock again."""
@@ -389,7 +533,7 @@ class SimNode(Node):
             self._halt = True
             self._lockstep_last_ns = None
             self.get_logger().info(
-                f'lockstep: every controller answered again; locked from step {self._sim.k}')
+                f'lockstep: every controller answered again; locked from step {self._k}')
 
     def _on_step(self, request: Trigger.Request, response: Trigger.Response
                  ) -> Trigger.Response:
@@ -399,24 +543,26 @@ class SimNode(Node):
         """``~/step``: take one lockstep period now, whatever the answers."""
         lock = self._lockstep
         problem = None
+        failed = self._failed()
         if lock is None:
             problem = 'not in lockstep (lockstep is false): the world runs on its own'
         elif lock.mode == 'free':
             problem = 'lockstep runs free after a timeout: the world runs on its own'
         elif self._paused:
             problem = 'paused'
-        elif self._sim.failure is not None:
-            problem = f'frozen until ~/reset: {self._sim.failure}'
+        elif failed is not None:
+            problem = f'frozen until ~/reset: {failed.sim.failure}'
         if problem is not None:
             response.success = False
-            response.message = f'step refused at step {self._sim.k}: {problem}'
+            response.message = f'step refused at step {self._k}: {problem}'
             return response
         assert lock is not None
         if lock.mode == 'start':
             lock.mode = 'locked'  # its boundary waits from the step on
         self._take_period()
         response.success = True
-        response.message = (f'stepped to t = {self._sim.time:.6f} s (step {self._sim.k})')
+        response.message = (f'stepped to t = {self._k * self._opts.dt:.6f} s '
+                            f'(step {self._k})')
         return response
 
     def _take(self, turn: Any) -> None:
@@ -430,195 +576,63 @@ class SimNode(Node):
             self._run(turn.steps)
 
     def _run(self, n: int) -> None:
-        """Take ``n`` steps, stopping at each boundary where something may be published."""
-        sim = self._sim
-        end = sim.k + n
+        """Take ``n`` steps, stopping at each boundary where something may be published.
+
+        Every vehicle takes the same steps. One that fails freezes the world (the others
+        have taken the chunk) until ~/reset.
+        """
+        end = self._k + n
         periods = self._periods
-        while sim.k < end:
-            k = sim.k
+        vehicles = self._vehicles
+        while self._k < end:
+            k = self._k
             chunk = end - k
             for period in periods:
                 chunk = min(chunk, period - k % period)
-            if sim.run(chunk) < chunk:
-                self._report_failure()
+            failed = False
+            for v in vehicles:
+                if v.sim.run(chunk) < chunk:
+                    v.report_failure()
+                    failed = True
+            self._k = k + chunk
+            if failed:
                 return
-            self._publish_boundaries(sim.k)
-            if self._lockstep is not None and sim.k % self._n_pub == 0:
+            self._publish_boundaries(self._k)
+            if self._lockstep is not None and self._k % self._n_pub == 0:
                 self._lockstep_boundary()
                 if self._halt:
                     break
-        self._check_timeouts()
-
-    def _report_failure(self) -> None:
-        if not self._reported_failure:
-            self._reported_failure = True
-            self.get_logger().error(
-                f'numerical failure, simulation frozen until ~/reset: {self._sim.failure}')
-
-    def _check_timeouts(self) -> None:
-        for cmd in (self._sim.torque, self._sim.brake):
-            if cmd.timed_out and not cmd.reported:
-                cmd.reported = True
-                self._totals.timeouts += 1
-                # Not throttled: one line per stream and timeout (a throttle is per call site,
-                # so two streams timing out together would show only one).
-                self.get_logger().warning(
-                    f'{cmd.name}: no command for {self._opts.cmd_timeout:g} s of sim time, '
-                    'holding 0 until the next one')
+        for v in vehicles:
+            v.check_timeouts()
 
     # ------------------------------------------------------------------ publishing
 
-    def _sample(self) -> messages.Sample:
-        sim = self._sim
-        ev = self._model.evaluate(sim.state, *sim.last_request)
-        return messages.Sample(self.stamp_ns(sim.k), sim.state, sim.last_request, ev)
-
-    def _subscribed(self) -> tuple[bool, ...]:
-        """Whether each of ``_polled`` has a subscriber, as polled last (GRAPH_POLL_S).
-
-        A message nobody subscribes to is not built: that costs more than the physics (a
-        get_subscription_count is ~2 us, a build and publish 15 to 40 us), and polling the
-        counts at each boundary would cost as much again at real_time_factor 0.
-        """
-        return self._graph.subscribed
-
-    def _poll_graph(self) -> GraphPoll:
-        """Query the graph: who subscribes to ``_polled``, who publishes the commands."""
-        topics = () if self._lockstep is None else self._lockstep.topics
-        return GraphPoll(tuple(p.get_subscription_count() > 0 for p in self._polled),
-                         {t: self.count_publishers(t) for t in topics})
-
-    def _on_graph_poll(self) -> None:
-        """Timer (executor thread): replace the graph snapshot the pacing thread reads.
-
-        Graph queries stay on the executor's thread, which also creates and destroys the
-        node's entities: the pacing thread holds no node handle but for a publish.
-        """
-        self._graph = self._poll_graph()
-
     def _publish_boundaries(self, k: int, *, force: bool = False) -> None:
-        live = self._subscribed()
+        graph = self._graph
         clock = self._pub_clock
-        n_streams = len(self._state_streams)  # live[]: the state streams, markers, /clock
-        if clock is not None and (force or k % self._n_clock == 0) and live[n_streams + 1]:
-            self._send(clock, self._msgs.clock(self.stamp_ns(k)))
-        publish_state = force or k % self._n_pub == 0
-        publish_markers = self._opts.publish_markers and (force or k % self._n_markers == 0)
-        if not (publish_state or publish_markers):
-            return
-        try:
-            sample = self._sample()
-        except (ArithmeticError, ValueError) as exc:
-            self.get_logger().error(f'cannot evaluate the state at step {k}: {exc}',
-                                    throttle_duration_sec=5.0)
-            return
-        msgs = self._msgs
-        if publish_state:
-            for i, (pub, build) in enumerate(self._state_streams):
-                if live[i]:
-                    self._send(pub, build(sample))
-            self._track(sample)
-        if publish_markers and live[n_streams]:
-            self._send(self._pub_markers, msgs.markers(sample))
-
-    def _send(self, publisher: Any, msg: Any) -> None:
-        """Publish, counting (not raising) a middleware failure while the context is alive.
-
-        Fast DDS can refuse a sample (``RCLError: cannot publish data``), e.g. when a reliable
-        reader stalls or vanishes mid-write; one lost sample must not take the simulation down.
-        """
-        try:
-            publisher.publish(msg)
-        except RCLError as exc:
-            if not self.context.ok():
-                raise  # shutting down: let the caller's shutdown handling see it
-            self._totals.publish_failures += 1
-            self.get_logger().warning(
-                f'{publisher.topic_name}: publish failed ({exc}); '
-                f'{self._totals.publish_failures} failures so far, continuing',
-                throttle_duration_sec=5.0)
-
-    def _track(self, sample: messages.Sample) -> None:
-        w = self._window
-        ev = sample.evaluation
-        margin = slip_margin(self._model.params.friction_coefficient, ev.fx, ev.fy)
-        w.slip_margin = max(w.slip_margin, margin)
-        w.min_fy = min(w.min_fy, ev.fy)
-        phi = self._model.params.body_cog_angle + sample.state[0]
-        if math.sin(phi) < 0.0:
-            w.overturned = True
-        self._totals.frame_peak = max(self._totals.frame_peak, abs(frame_angle(
-            self._model.params.body_cog_angle, sample.state[0])))
+        if clock is not None and (force or k % self._n_clock == 0) and graph.clock:
+            self._own.send(clock, self._own.msgs.clock(self.stamp_ns(k)))
+        for v in self._vehicles:
+            # A vehicle the last poll did not see yet (just spawned) has no subscriber yet.
+            live = graph.subscribed.get(v.name, (False,) * len(v.polled))
+            v.publish(k, live, force=force)
 
     def _publish_diagnostics(self) -> None:
         now = self._now_ns()
-        w = self._window
         if self._pause_start_ns is not None:
-            w.paused_ns += now - max(self._pause_start_ns, w.wall_ns)
+            self._own.window.paused_ns += now - max(self._pause_start_ns,
+                                                    self._own.window.wall_ns)
             self._pause_start_ns = now
-        sim = self._sim
-        self._send(self._pub_diag, messages.diagnostic_array(
-            self.stamp_ns(sim.k), sim_diagnostics.statuses(
-                self.get_fully_qualified_name(), now, w, self.pacer.take_stats(), self.pacer,
-                sim, self._model, self._totals, paused=self._paused)))
-        self._window = sim_diagnostics.Window(now, sim.k, rejected=sim.rejected)
-
-    # ------------------------------------------------------------------ commands
-
-    def _post(self, action: Any) -> None:
-        """Hand ``action`` to the pacing thread, applied at the step of its arrival."""
-        # Closed: shutting down, or the simulation failed (the executor raises that).
-        with contextlib.suppress(InboxClosedError):
-            self._inbox.post(action)
-
-    def _command(self, values: dict[str, float], topic: str) -> None:
-        """Latch ``values`` (pacing thread): ``'torque'`` and/or ``'brake'`` [N m].
-
-        The message on ``topic`` is an answer for lockstep, valid or not.
-        """
-        if self._lockstep is not None:
-            self._lockstep.answer(self.resolve_topic_name(topic))
-        try:
-            self._sim.commands(values)
-        except CommandError as exc:
-            self._log_rejection('+'.join(sorted(values)), str(exc))
-
-    def _log_rejection(self, stream: str, text: str) -> None:
-        # Throttled per stream (rclpy's throttle is per call site, shared by all).
-        now = self._now_ns()
-        if now - self._reject_logged.get(stream, -(10**18)) >= REJECT_LOG_PERIOD_NS:
-            self._reject_logged[stream] = now
-            self.get_logger().warning(
-                f'rejected: {text} ({self._sim.rejected} rejected commands so far)')
-
-    def _on_torque(self, msg: Float64) -> None:
-        value = msg.data
-        self._post(lambda: self._command({'torque': value}, 'cmd_torque'))
-
-    def _on_brake(self, msg: Float64) -> None:
-        value = msg.data
-        self._post(lambda: self._command({'brake': value}, 'cmd_brake'))
-
-    def _on_couples(self, msg: JointState) -> None:
-        """``cmd_couples``: engine and/or brake couple in one message, latched together."""
-        names, effort = list(msg.name), list(msg.effort)
-        problem = None
-        if len(names) != len(effort) or not names:
-            problem = (f'name and effort must have the same length >= 1, got {len(names)} '
-                       f'names and {len(effort)} efforts')
-        elif len(set(names)) != len(names) or not set(names) <= set(COUPLE_NAMES):
-            problem = f'names must be distinct, of engine and brake, got {names!r}'
-        if problem is not None:
-            def reject(text: str = f'cmd_couples: {problem}; keeping the commands') -> None:
-                if self._lockstep is not None:
-                    self._lockstep.answer(self.resolve_topic_name('cmd_couples'))
-                self._sim.rejected += 1
-                self._log_rejection('cmd_couples', text)
-
-            self._post(reject)
-            return
-        values = {COUPLE_NAMES[n]: float(e) for n, e in zip(names, effort, strict=True)}
-        self._post(lambda: self._command(values, 'cmd_couples'))
+        own = self._own
+        failures = sum(v.totals.publish_failures for v in self._vehicles)
+        totals = dataclasses.replace(own.totals, publish_failures=failures)
+        statuses = sim_diagnostics.statuses(
+            own.name, now, own.window, self.pacer.take_stats(), self.pacer, own.sim,
+            own.model, totals, paused=self._paused)
+        own.new_window(now)
+        for v in self._vehicles[1:]:
+            statuses += v.statuses(now)
+        own.send(self._pub_diag, messages.diagnostic_array(self.stamp_ns(self._k), statuses))
 
     # ------------------------------------------------------------------ services
 
@@ -636,17 +650,20 @@ class SimNode(Node):
         return self._answer(lambda: self._reset(response), response, 'reset')
 
     def _reset(self, response: Trigger.Response) -> Trigger.Response:
-        try:
-            state = first_state(self._model, self._opts)
-        except ParameterError as exc:
-            response.success = False
-            response.message = (f'reset refused, the simulation goes on from t = '
-                                f'{self._sim.time:.6f} s (step {self._sim.k}): {exc}')
-            self.get_logger().error(response.message)
-            return response
-        self._sim.reset(state)
-        self._totals.frame_peak = 0.0
-        self._reported_failure = False
+        """``~/reset``: every vehicle back to its initial state, or none of them."""
+        for v in self._vehicles:
+            try:
+                first_state(v.model, v.opts)
+            except ParameterError as exc:
+                who = '' if v is self._own else f' ({v.name})'
+                response.success = False
+                response.message = (f'reset refused, the simulation goes on from t = '
+                                    f'{self._k * self._opts.dt:.6f} s (step {self._k})'
+                                    f'{who}: {exc}')
+                self.get_logger().error(response.message)
+                return response
+        for v in self._vehicles:
+            v.reset(self._k)
         self._schedule()
         lock = self._lockstep
         if lock is not None and lock.mode == 'locked' and not self._paused:
@@ -655,8 +672,10 @@ class SimNode(Node):
             # state.
             self._take_period()
         response.success = True
-        response.message = (f'reset to the initial state at t = {self._sim.time:.6f} s '
-                            f'(step {self._sim.k}); commands cleared')
+        every = f' (every vehicle of {len(self._vehicles)})' if len(self._vehicles) > 1 else ''
+        response.message = (f'reset to the initial state{every} at t = '
+                            f'{self._k * self._opts.dt:.6f} s (step {self._k}); commands '
+                            'cleared')
         self.get_logger().info(response.message)
         return response
 
@@ -666,6 +685,7 @@ class SimNode(Node):
         return self._answer(lambda: self._pause(pause, response), response, 'pause')
 
     def _pause(self, pause: bool, response: SetBool.Response) -> SetBool.Response:
+        window = self._own.window
         if pause and not self._paused:
             self._paused = True
             self.pacer.pause()
@@ -673,80 +693,146 @@ class SimNode(Node):
         elif not pause and self._paused:
             now = self._now_ns()
             if self._pause_start_ns is not None:
-                self._window.paused_ns += now - max(self._pause_start_ns, self._window.wall_ns)
+                window.paused_ns += now - max(self._pause_start_ns, window.wall_ns)
             self._paused = False
             self._pause_start_ns = None
-            self.pacer.resume(self._sim.k)
+            self.pacer.resume(self._k)
         response.success = True
         response.message = (f'{"paused" if self._paused else "running"} at '
-                            f't = {self._sim.time:.6f} s (step {self._sim.k})')
+                            f't = {self._k * self._opts.dt:.6f} s (step {self._k})')
         return response
 
     # ------------------------------------------------------------------ parameters
 
     def _validate_parameters(self, parameters: list[Parameter]) -> SetParametersResult:
-        """On-set callback: accept the change only if every value and cross-rule holds."""
+        """On-set callback: accept the change only if every value and cross-rule holds.
+
+        A change of ``vehicles`` reads and checks each vehicle file it adds.
+        """
         values = dict(self._values)
         try:
             for p in parameters:
                 if is_builtin(p.name):
                     continue  # rclpy's own (use_sim_time, ...): rclpy checks and applies them
                 values[p.name] = SIM_PARAMETERS.validate(p.name, p.value)
-            opts = _options({n: values[n] for n in SIM_NODE_OPTION_NAMES})
-            vehicle = MonowheelParams.from_mapping({n: values[n] for n in PARAMETER_NAMES})
-            first_state(MonowheelModel(vehicle, opts.variant), opts)
-        except KeyError as exc:
-            return SetParametersResult(successful=False, reason=f'{exc.args[0]}: unknown '
-                                       'parameter')
-        except ParameterError as exc:
-            return SetParametersResult(successful=False, reason=str(exc))
+            opts = sim_options({n: values[n] for n in SIM_NODE_OPTION_NAMES})
+            first_state(checked_vehicle(values, opts), opts)
+            for f in self._fleet:
+                # The world's options, and its own vehicle's rate in lockstep, bind them all.
+                check = vehicle_options(dataclasses.asdict(f.vehicle.opts.vehicle), opts.world)
+                self._check_lockstep_rate(check, f'{f.vehicle.name}: ')
+            known = {f.namespace: f.path for f in self._fleet}
+            for ns, path in fleet(opts.vehicles):
+                if known.get(ns) != path:
+                    self._vehicle_file(ns, path)
+        except (KeyError, ParameterError) as exc:
+            return _refused(exc)
         return SetParametersResult(successful=True)
 
     def _apply_parameters(self, parameters: list[Parameter]) -> None:
-        """Post-set callback: apply validated changes at the step of their arrival."""
+        """Post-set callback: apply validated changes at the step of their arrival.
+
+        A change of ``vehicles``: the nodes of the vehicles it adds are made here (the
+        executor's thread), the world takes them (and drops those it removes) between two
+        steps, then the removed vehicles' nodes are destroyed here.
+        """
+        ours = {p.name: SIM_PARAMETERS.validate(p.name, p.value) for p in parameters
+                if not is_builtin(p.name)}
+        added: list[FleetVehicle] = []
+        keep = self._fleet
+        if 'vehicles' in ours:
+            wanted = fleet(ours['vehicles'])
+            known = {(f.namespace, f.path): f for f in self._fleet}
+            try:
+                for ns, path in wanted:
+                    if (ns, path) not in known:
+                        added.append(self._spawn(ns, path))
+            except ParameterError as exc:  # the file changed since the check
+                for f in added:
+                    self._destroy(f.node)
+                self.get_logger().error(f'vehicles not changed: {exc}')
+                return
+            new = {(f.namespace, f.path): f for f in added}
+            keep = tuple(known.get(e) or new[e] for e in wanted)
+        removed = [f for f in self._fleet if f not in keep]
         try:
-            self._inbox.call(lambda: self._apply(parameters), ANSWER_TIMEOUT_S)
+            self._inbox.call(lambda: self._apply(ours, keep), ANSWER_TIMEOUT_S)
         except (InboxClosedError, TimeoutError) as exc:
             self.get_logger().error(f'parameter change not applied: {exc}')
+            return
+        for f in removed:
+            self.get_logger().info(f'vehicle {f.vehicle.name} leaves the world at step '
+                                   f'{self._k}')
+            self._destroy(f.node)
+        for f in added:
+            self._log_spawn(f)
 
-    def _apply(self, parameters: list[Parameter]) -> None:
-        ours = [p for p in parameters if not is_builtin(p.name)]
-        values = dict(self._values)  # replaced whole: the on-set callback reads it
-        for p in ours:
-            values[p.name] = SIM_PARAMETERS.validate(p.name, p.value)
+    def _apply(self, ours: dict[str, Any], fleet_now: tuple[FleetVehicle, ...]) -> None:
+        values = {**self._values, **ours}  # replaced whole: the on-set callback reads it
         self._values = values
-        changed = {p.name for p in ours}
+        changed = set(ours)
         if not changed:
             return
         old = self._opts
-        self._opts = opts = _options({n: self._values[n] for n in SIM_NODE_OPTION_NAMES})
-        if changed & set(PARAMETER_NAMES):
-            vehicle = MonowheelParams.from_mapping({n: self._values[n] for n in PARAMETER_NAMES})
-            old_radius = self._model.params.wheel_radius
-            self._model = MonowheelModel(vehicle, opts.variant)
-            self._sim.set_model(self._model)
-            self._msgs.model = self._model
-            if vehicle.wheel_radius != old_radius:
-                self._sim.state = keep_wheel_centre(self._sim.state, old_radius,
-                                                    vehicle.wheel_radius)
-        self._sim.set_timeout(opts.cmd_timeout)
-        self._frames = messages.Frames(opts.odom_frame_id, opts.base_frame_id,
-                                       opts.contact_frame_id)
-        self._msgs.set_frames(self._frames)
-        self._set_streams()
+        self._opts = opts = sim_options({n: values[n] for n in SIM_NODE_OPTION_NAMES})
+        self._own.change(values, opts, changed)
+        for f in self._fleet:
+            f.vehicle.world_changed(opts.world)
+        if fleet_now != self._fleet:
+            self._set_vehicles(fleet_now)
+        else:
+            self._set_streams()
         if (opts.real_time_factor, opts.publish_rate_hz) != (old.real_time_factor,
                                                               old.publish_rate_hz):
             self._schedule()
         self.get_logger().info(
-            f'parameters changed at step {self._sim.k}: {", ".join(sorted(changed))}')
+            f'parameters changed at step {self._k}: {", ".join(sorted(changed))}')
+
+    def _validate_vehicle_parameters(self, vehicle: Vehicle, parameters: list[Parameter]
+                                     ) -> SetParametersResult:
+        """On-set callback of a fleet vehicle's node: its parameters, checked as one."""
+        values = dict(vehicle.values)
+        try:
+            for p in parameters:
+                if is_builtin(p.name):
+                    continue
+                values[p.name] = VEHICLE_PARAMETERS.validate(p.name, p.value)
+            opts = vehicle_options({n: values[n] for n in VehicleOptions.names()},
+                                   self._opts.world)
+            checked_vehicle(values, opts)
+            self._check_lockstep_rate(opts, '')
+        except (KeyError, ParameterError) as exc:
+            return _refused(exc)
+        return SetParametersResult(successful=True)
+
+    def _apply_vehicle_parameters(self, vehicle: Vehicle, parameters: list[Parameter]) -> None:
+        """Post-set callback of a fleet vehicle's node: applied between two steps."""
+        ours = {p.name: VEHICLE_PARAMETERS.validate(p.name, p.value) for p in parameters
+                if not is_builtin(p.name)}
+        if not ours:
+            return
+
+        def apply() -> None:
+            values = {**vehicle.values, **ours}
+            opts = vehicle_options({n: values[n] for n in VehicleOptions.names()},
+                                   self._opts.world)
+            vehicle.change(values, opts, set(ours))
+            self._set_streams()
+            vehicle.node.get_logger().info(
+                f'parameters changed at step {self._k}: {", ".join(sorted(ours))}')
+
+        try:
+            self._inbox.call(apply, ANSWER_TIMEOUT_S)
+        except (InboxClosedError, TimeoutError) as exc:
+            vehicle.node.get_logger().error(f'parameter change not applied: {exc}')
 
     @property
     def options(self) -> SimOptions:
-        """The node parameters in force."""
+        """The node parameters in force (the world's and its own vehicle's)."""
         return self._opts
 
     def destroy_node(self) -> None:
-        """Stop the pacing thread, then destroy the node."""
+        """Stop the pacing thread, then destroy the vehicles' nodes and this node."""
         self._stopping = True
         self._inbox.close('sim_node is shutting down')
         self._wake.set()
@@ -757,67 +843,17 @@ class SimNode(Node):
             # Bounded: a pacing thread that a shutting-down context holds up (rclpy's
             # context lock) must not hold the process forever; it is a daemon thread.
             thread.join(THREAD_JOIN_TIMEOUT_S)
+        for f in self._fleet:
+            with contextlib.suppress(Exception):  # a node of a context already shut down
+                self._destroy(f.node)
         super().destroy_node()
 
-
-@dataclasses.dataclass(frozen=True)
-class GraphPoll:
-    """One poll of the graph by the executor (sim_node's ``_on_graph_poll``)."""
-
-    subscribed: tuple[bool, ...]  #: whether each polled publisher has a subscriber
-    publishers: dict[str, int]  #: the command topics' publisher counts (lockstep only)
-
-
-class SimOptions:
-    """The world's and the vehicle's options of sim_node, read as one."""
-
-    def __init__(self, world: WorldOptions, vehicle: VehicleOptions) -> None:
-        self.world = world
-        self.vehicle = vehicle
-
-    def __getattr__(self, name: str) -> Any:
-        owner = self.world if name in _WORLD_NAMES or name in ('dt', 'steps_per') else \
-            self.vehicle
-        return getattr(owner, name)
-
-
-_WORLD_NAMES = frozenset(WorldOptions.names())
-
-
-def _options(values: dict[str, Any]) -> SimOptions:
-    checked = check_sim_node(values)
-    return SimOptions(checked.world, checked.vehicle)
-
-
-def first_state(model: MonowheelModel, opts: SimOptions) -> State:
-    """Return the initial state of ``opts``, checked: the first step from it must be finite.
-
-    Raises :class:`~monowheel_sim.model.ParameterError` naming the ``initial_*`` parameters
-    when the first RK4 step from the state (couples 0) fails or leaves a non-finite state.
-    """
-    state = model.check_state(opts.initial_state)
-    names = 'initial_theta1, initial_theta2, initial_theta1_dot, initial_theta2_dot'
-    try:
-        after = advance(model, state, 0.0, 0.0, opts.dt)
-    except (ArithmeticError, ValueError) as exc:
-        msg = f'{names} = {state!r}: the first step from this state fails ({exc})'
-        raise ParameterError(msg) from None
-    if not all(math.isfinite(v) for v in after):
-        msg = f'{names} = {state!r}: the first step from this state is not finite'
-        raise ParameterError(msg)
-    return state
-
-
-def keep_wheel_centre(state: State, old_radius: float, new_radius: float) -> State:
-    """Re-map the wheel's angle and rate so that its centre keeps its position and speed.
-
-    A run-time change of ``wheel_radius`` [m] would otherwise move the wheel centre
-    ``x = R * theta2`` and change its speed ``R * theta2_dot`` in one step. The frame keeps
-    its angle and rate; the energy changes, as with any change of the vehicle.
-    """
-    th1, th2, w1, w2 = state
-    ratio = old_radius / new_radius
-    return (th1, th2 * ratio, w1, w2 * ratio)
+    def _destroy(self, node: Node) -> None:
+        """Take a vehicle's node out of the executor, then destroy it."""
+        executor = node.executor
+        if executor is not None:
+            executor.remove_node(node)
+        node.destroy_node()
 
 
 def main(args: list[str] | None = None) -> int:

@@ -76,6 +76,15 @@ class Lockstep:
         self.periods = 0  # periods taken with a complete barrier (total)
         self.timeouts = 0  # times the world fell back to running free (total)
 
+    def set_topics(self, topics: Sequence[str]) -> None:
+        """Make ``topics`` the command topics (vehicles came or went).
+
+        A topic kept keeps its counts; a new one needs no answer before the next wait.
+        """
+        self.topics = tuple(topics)
+        self._need = {t: self._need.get(t, 0) for t in self.topics}
+        self._answers = {t: self._answers.get(t, 0) for t in self.topics}
+
     @staticmethod
     def registered(publishers: Mapping[str, int]) -> bool:
         """Whether any controller is there (a publisher of a command topic)."""

@@ -23,6 +23,9 @@ counter ``k`` (floats are never accumulated), which is exactly the time grid of
 * the held command is the request over each step, as in :func:`~monowheel_sim.model.simulate`:
   the integrator applies the vehicle's limits at every instant of the step;
 * ``cmd_timeout`` is counted in whole steps of sim time since the command was received.
+
+``compiled=True`` takes the steps with :class:`~monowheel_sim.model.batch.CompiledVehicle`
+(numba), a run of steps with the same couples at a time: bit for bit the same states.
 """
 
 from __future__ import annotations
@@ -30,6 +33,7 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 import math
+from typing import Any
 
 from ..model import InputError, MonowheelModel, State
 from ..model.integrator import advance
@@ -73,6 +77,11 @@ class Command:
         return self.value, self.received_step + timeout_steps
 
 
+def _state(row: Any) -> State:
+    """Return a row of CompiledVehicle's states as a state tuple of Python floats."""
+    return (float(row[0]), float(row[1]), float(row[2]), float(row[3]))
+
+
 class Stepper:
     """The simulation's state, step counter, commands and fault status.
 
@@ -85,9 +94,14 @@ class Stepper:
     """
 
     def __init__(self, model: MonowheelModel, dt: float, initial_state: Sequence[float],
-                 cmd_timeout: float = 0.0) -> None:
-        """Start at step 0 in ``initial_state``; ``dt`` [s] is the fixed physics step."""
+                 cmd_timeout: float = 0.0, *, compiled: bool = False) -> None:
+        """Start at step 0 in ``initial_state``; ``dt`` [s] is the fixed physics step.
+
+        ``compiled``: step with the compiled single-vehicle step (module docstring).
+        """
         self.model = model
+        self.compiled = compiled
+        self._vehicle: Any = None  # the CompiledVehicle of ``model`` (made on first use)
         self.dt = float(dt)
         self.k = 0
         self.state: State = model.check_state(initial_state)
@@ -164,6 +178,8 @@ class Stepper:
         """
         if self.failure is not None or n <= 0:
             return 0
+        if self.compiled:
+            return self._run_compiled(n)
         model, dt = self.model, self.dt
         isfinite = math.isfinite
         ce_held, ce_end = self.torque.window(self.timeout_steps)
@@ -191,6 +207,11 @@ class Stepper:
                 k += 1
         except (ArithmeticError, ValueError) as exc:
             self.failure = f'step {k} (t = {k * dt:.6f} s): {exc}'
+        return self._finish(k0, k, x, request, ce_end, cb_end)
+
+    def _finish(self, k0: int, k: int, x: State, request: tuple[float, float], ce_end: float,
+                cb_end: float) -> int:
+        """End a run at step ``k``: mark the timeouts it reached, keep the state; the count."""
         # The last step whose couples were looked up (as at() would have been called for it).
         last = k if self.failure is not None else k - 1
         if last >= ce_end > -math.inf:
@@ -199,6 +220,47 @@ class Stepper:
             self.brake.timed_out = True
         self.k, self.state, self.last_request = k, x, request
         return k - k0
+
+    def _run_compiled(self, n: int) -> int:
+        """:meth:`run` with the compiled step: one call per run of steps with equal couples."""
+        import numpy as np
+
+        from ..model.batch import CompiledVehicle
+
+        if self._vehicle is None:
+            self._vehicle = CompiledVehicle(self.model)
+        dt = self.dt
+        ce_held, ce_end = self.torque.window(self.timeout_steps)
+        cb_held, cb_end = self.brake.window(self.timeout_steps)
+        k0 = k = self.k
+        k_stop = k0 + n
+        x, request = self.state, self.last_request
+        while k < k_stop:
+            ce = ce_held if k < ce_end else 0.0
+            cb = cb_held if k < cb_end else 0.0
+            if cb < 0.0:
+                cb = 0.0  # the brake's range is [0, max_brake_torque], as in simulate
+            end = k_stop  # the couples are held up to the first timeout within the run
+            for timeout in (ce_end, cb_end):
+                if k < timeout < end:
+                    end = int(timeout)
+            try:
+                states = self._vehicle.run(x, ce, cb, dt, end - k)
+            except (ArithmeticError, ValueError) as exc:
+                self.failure = f'step {k} (t = {k * dt:.6f} s): {exc}'
+                break
+            finite = np.isfinite(states).all(axis=1)
+            if not finite.all():
+                bad = int(np.argmin(finite))
+                if bad:
+                    x, request = _state(states[bad - 1]), (ce, cb)
+                k += bad
+                self.failure = (f'step {k} (t = {k * dt:.6f} s): non-finite state '
+                                f'{_state(states[bad])!r}')
+                break
+            x, request = _state(states[-1]), (ce, cb)
+            k = end
+        return self._finish(k0, k, x, request, ce_end, cb_end)
 
     def reset(self, initial_state: Sequence[float]) -> None:
         """Back to ``initial_state`` with commands cleared and any fault cleared; k continues."""
@@ -211,3 +273,4 @@ class Stepper:
     def set_model(self, model: MonowheelModel) -> None:
         """Use ``model`` (new vehicle parameters) from the next step on; the state is kept."""
         self.model = model
+        self._vehicle = None
