@@ -37,7 +37,7 @@ from rclpy.qos import QoSProfile
 from rclpy.signals import SignalHandlerOptions
 from ros_helpers import TIMEOUT, NodeProcess, Probe, domain_id_for, stamp_ns, wait_until
 from sensor_msgs.msg import JointState
-from std_srvs.srv import Trigger
+from std_srvs.srv import SetBool, Trigger
 
 from monowheel_sim.config import render_parameter_file
 from monowheel_sim.model import MonowheelModel, MonowheelParams
@@ -142,6 +142,50 @@ def test_each_period_waits_for_the_answer_and_the_loop_is_deterministic(
     err = node.stderr
     assert 'lockstep: a controller is there, the world waits for its answers from step 0' in err
     assert 'no answer from every controller' not in err and 'Traceback' not in err
+
+
+def test_a_fleet_in_lockstep_waits_for_every_vehicle_s_controller(
+        probe: Probe, params_file: Path, tmp_path: Path) -> None:
+    # Two vehicles (different files), each with its controller: every period waits for both
+    # answers, and each vehicle's next state is its own stepper's from the state answered,
+    # with that answer latched at the state's step.
+    other = MonowheelParams(wheel_radius=0.9, body_mass=100.0)
+    other_file = tmp_path / 'other.yaml'
+    world = {'lockstep': True, 'start_paused': True, 'real_time_factor': 0.0,
+             'lockstep_timeout_s': 20.0}  # as the world's: no warning at the spawn
+    other_file.write_text(render_parameter_file(other, options=world), encoding='utf-8')
+    node = NodeProcess(DOMAIN, params_file, namespace='/f1',
+                       params={'lockstep': True, 'real_time_factor': 0.0, 'start_paused': True,
+                               'lockstep_timeout_s': 20.0, 'cmd_timeout': 0.0,
+                               'vehicles': [f'/f2={other_file}']},
+                       log_dir=tmp_path)
+    answerers = [Answerer('/f1'), Answerer('/f2')]
+    try:
+        for ns in ('/f1', '/f2'):  # every controller and reader known, then unpause
+            wait_until(lambda ns=ns: probe.node.count_publishers(f'{ns}/cmd_couples') >= 1
+                       and probe.node.count_subscribers(f'{ns}/joint_states') >= 1, TIMEOUT,
+                       f'the {ns} controller')
+        time.sleep(2.0)  # the world's own view of the graph (polled every 50 ms) catches up
+        assert probe.call(SetBool, '/f1/sim_node/pause', SetBool.Request(data=False)).success
+        wait_until(lambda: min(len(a.states) for a in answerers) >= 150, TIMEOUT,
+                   '150 lockstep periods of both')
+        for a in answerers:
+            a.answering.clear()
+        got = [list(a.states) for a in answerers]
+    finally:
+        for a in answerers:
+            a.close()
+        assert node.stop(signal.SIGTERM) == 0
+    assert 'Traceback' not in node.stderr
+    for msgs, params in zip(got, (MonowheelParams(), other), strict=True):
+        k = steps(msgs)
+        assert k == list(range(0, PERIOD * len(msgs), PERIOD))  # every period, from step 0
+        sim = Stepper(MonowheelModel(params), 1e-3, (0.0, 0.0, 0.0, 0.0))
+        for msg in msgs:
+            assert joint_state(msg) == sim.state, f'step {sim.k}'
+            ce, cb = policy(sim.state)
+            sim.commands({'torque': ce, 'brake': cb})
+            sim.run(PERIOD)
 
 
 def test_a_controller_that_stops_answering_times_out_and_one_that_answers_locks_again(
