@@ -537,6 +537,9 @@ class SimNode(Node):
 
     def _on_step(self, request: Trigger.Request, response: Trigger.Response
                  ) -> Trigger.Response:
+        # A step may come sooner after a subscriber than the next poll: poll now (this is the
+        # executor's thread), so that the period's state reaches every subscriber matched.
+        self._graph = self._poll_graph()
         return self._answer(lambda: self._step(response), response, 'step')
 
     def _step(self, response: Trigger.Response) -> Trigger.Response:
