@@ -159,6 +159,23 @@ def test_a_reset_that_cannot_start_reports_failure() -> None:
         rclpy.try_shutdown(context=context)
 
 
+def test_a_lockstep_timeout_changed_at_run_time_takes_effect() -> None:
+    """lockstep_timeout_s may change at run time: the barrier's timeout follows it."""
+    context = Context()
+    rclpy.init(context=context, domain_id=DOMAIN, signal_handler_options=SignalHandlerOptions.NO)
+    sim = SimNode('lockstep_probe', context=context,
+                  parameter_overrides=[Parameter('lockstep', value=True)])
+    try:
+        assert sim._lockstep is not None
+        assert sim._lockstep.timeout_ns == 1_000_000_000
+        result, = sim.set_parameters([Parameter('lockstep_timeout_s', value=2.5)])
+        assert result.successful, result.reason
+        assert sim._lockstep.timeout_ns == 2_500_000_000
+    finally:
+        sim.destroy_node()
+        rclpy.try_shutdown(context=context)
+
+
 def test_a_vehicle_change_that_the_first_step_cannot_take_is_refused(probe: Probe,
                                                                       node: NodeProcess
                                                                       ) -> None:

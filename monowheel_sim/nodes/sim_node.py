@@ -191,8 +191,6 @@ class SimNode(Node):
         self._paused = False
         now = self._now_ns()
         self._diagnostics_due_ns = now + DIAGNOSTICS_PERIOD_NS
-        self._window_wall_ns = now
-        self._paused_ns = 0  # wall time paused in the diagnostics window
         self._pause_start_ns: int | None = None
         self._thread_failed = self.create_guard_condition(self._raise_thread_error)
         self._lockstep = (Lockstep(self._own.command_topics,
@@ -781,6 +779,8 @@ class SimNode(Node):
         self._own.change(values, opts, changed)
         for f in self._fleet:
             f.vehicle.world_changed(opts.world)
+        if self._lockstep is not None:  # the wait under way, too, ends at the new timeout
+            self._lockstep.timeout_ns = round(opts.lockstep_timeout_s * 1e9)
         if fleet_now != self._fleet:
             self._set_vehicles(fleet_now)
         else:
