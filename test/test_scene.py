@@ -146,7 +146,9 @@ def test_the_scene_is_the_urdfs_kinematics_of_the_recorded_joints(bag: Path,
 def test_the_vehicle_file_and_namespace_are_the_runs(tmp_path: Path) -> None:
     params = MonowheelParams(wheel_radius=0.9)
     vehicle = tmp_path / 'big.yaml'
-    vehicle.write_text(render_parameter_file(params), encoding='utf-8')
+    # A section for /mw1's sim_node only: read as that node reads it (--namespace).
+    vehicle.write_text(render_parameter_file(params, vehicle_section='/mw1/sim_node',
+                                             node_name='/mw1/sim_node'), encoding='utf-8')
     messages = [(f'/mw1{topic}', stamp, msg) for topic, stamp, msg in
                 with_odometry(sim_messages(5), radius=0.9)]
     bag = tmp_path / 'run'
@@ -194,7 +196,7 @@ def test_a_joint_state_without_the_joints_is_skipped_and_counted(tmp_path: Path)
     out = tmp_path / 'scene'
     done = scene(str(bag), str(out))
     assert done.returncode == 0, done.stderr
-    assert '3 /tf messages' in done.stdout
+    assert '3 /tf messages; 3 of them without odom -> base_link' in done.stdout
     assert '1 joint states without frame_joint and wheel_joint skipped' in done.stdout
     # Without odom in the bag the joints' transforms are there, odom -> base_link is not.
     tf = read(out)['/tf'][0][2]

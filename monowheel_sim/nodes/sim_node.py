@@ -615,7 +615,7 @@ class SimNode(Node):
             self._own.send(clock, self._own.msgs.clock(self.stamp_ns(k)))
         for v in self._vehicles:
             # A vehicle the last poll did not see yet (just spawned) has no subscriber yet.
-            live = graph.subscribed.get(v.name, (False,) * len(v.polled))
+            live = graph.subscribed.get(v.name, v.unpolled)
             v.publish(k, live, force=force)
 
     def _publish_diagnostics(self) -> None:
@@ -717,7 +717,7 @@ class SimNode(Node):
                     continue  # rclpy's own (use_sim_time, ...): rclpy checks and applies them
                 values[p.name] = SIM_PARAMETERS.validate(p.name, p.value)
             opts = sim_options({n: values[n] for n in SIM_NODE_OPTION_NAMES})
-            first_state(checked_vehicle(values, opts), opts)
+            checked_vehicle(values, opts)
             for f in self._fleet:
                 # The world's options, and its own vehicle's rate in lockstep, bind them all.
                 check = vehicle_options(dataclasses.asdict(f.vehicle.opts.vehicle), opts.world)

@@ -156,7 +156,8 @@ class Vehicle:
         self.world = world
         self.values = values
         self.opts = opts
-        self.model = checked_vehicle(values, opts)
+        vehicle = MonowheelParams.from_mapping({n: values[n] for n in PARAMETER_NAMES})
+        self.model = MonowheelModel(vehicle, opts.variant)
         self.sim = Stepper(self.model, opts.dt, first_state(self.model, opts), opts.cmd_timeout,
                            compiled=opts.compiled_physics)
         self.sim.k = k
@@ -183,6 +184,8 @@ class Vehicle:
                                    'same odom -> base_link pose)')
         #: Polled for subscribers by the world: the state streams, then markers.
         self.polled = (*(pub for pub, _ in self.state_streams), self.pub_markers)
+        #: What the world reads for it before a poll has seen it: no subscriber.
+        self.unpolled = (False,) * len(self.polled)
         node.create_subscription(Float64, 'cmd_torque', self._on_torque, QOS_COMMAND)
         node.create_subscription(Float64, 'cmd_brake', self._on_brake, QOS_COMMAND)
         node.create_subscription(JointState, 'cmd_couples', self._on_couples, QOS_COMMAND)

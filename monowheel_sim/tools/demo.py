@@ -50,12 +50,8 @@ from typing import Any
 
 import numpy as np
 
-from ..config import SIM_NODE_OPTION_NAMES, load_vehicle
-from ..config.controller import (
-    CONTROLLER_OPTION_NAMES,
-    ControllerOptions,
-    render_controller_file,
-)
+from ..config.controller import ControllerOptions, render_controller_file
+from ..config.run_files import load_run_vehicle
 from ..model import MonowheelModel, MonowheelParams, ParameterError, top_speed
 from ..model.dynamics import engine_speed
 from ..model.measures import frame_angle
@@ -446,8 +442,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         profile = parse_profile(args.profile)
-        params = load_vehicle(args.params,
-                              other_keys=CONTROLLER_OPTION_NAMES + SIM_NODE_OPTION_NAMES)
+        params = load_run_vehicle(args.params)
     except (ValueError, ParameterError) as exc:
         print(f'demo: {exc}', file=sys.stderr)
         return 2

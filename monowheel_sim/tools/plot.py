@@ -48,9 +48,8 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from ..config import SIM_NODE_OPTION_NAMES, load_vehicle
-from ..config.controller import CONTROLLER_OPTION_NAMES
 from ..config.description import FRAME_JOINT, WHEEL_JOINT
+from ..config.run_files import load_run_vehicle
 from ..model import MonowheelModel, MonowheelParams, ParameterError, limit_couples
 from ..model.measures import slip_margin
 from .bagio import BagError, BagMessage, decoder, read_messages
@@ -437,8 +436,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         if args.params is not None:
-            params = load_vehicle(args.params, args.node_name,
-                                  other_keys=CONTROLLER_OPTION_NAMES + SIM_NODE_OPTION_NAMES)
+            params = load_run_vehicle(args.params, args.node_name)
             vehicle = f'vehicle {args.params.stem}'
         else:
             params, vehicle = MonowheelParams(), 'default vehicle'

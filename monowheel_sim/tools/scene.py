@@ -48,8 +48,6 @@ from pathlib import Path
 import sys
 from typing import Any
 
-from ..config import SIM_NODE_OPTION_NAMES, load_vehicle
-from ..config.controller import CONTROLLER_OPTION_NAMES
 from ..config.description import (
     DRIVE_JOINT,
     DRIVE_LINK,
@@ -60,6 +58,7 @@ from ..config.description import (
     WHEEL_LINK,
     render_urdf,
 )
+from ..config.run_files import load_run_vehicle
 from ..model import MonowheelParams, ParameterError
 from .bagio import BagError, bag_files
 from .mcapbag import BagIOError, BagWriter, McapScan, TopicSpec, topic_spec
@@ -150,6 +149,8 @@ def add_scene(bag: Path, out: Path, params: MonowheelParams, *, namespace: str =
     vector, quaternion = types['geometry_msgs/msg/Vector3'], types['geometry_msgs/msg/Quaternion']
     origin = vector(x=0.0, y=0.0, z=0.0)
 
+    counts = {TF_TOPIC: 0, DESCRIPTION_TOPIC: 0, 'skipped': 0, 'without_odom': 0}
+
     def tf_of(joints: Any) -> Any | None:
         names = list(joints.name)
         angles: dict[str, float] = {}
@@ -162,7 +163,9 @@ def add_scene(bag: Path, out: Path, params: MonowheelParams, *, namespace: str =
         stamp = joints.header.stamp
         out = []
         odom = odom_at.get(stamp.sec * 1_000_000_000 + stamp.nanosec)
-        if odom is not None:
+        if odom is None:
+            counts['without_odom'] += 1  # its vehicle is placed at the last odom pose
+        else:
             p = odom.pose.pose.position
             out.append(transform(stamp, odom.header.frame_id, odom.child_frame_id,
                                  vector(x=p.x, y=p.y, z=p.z), odom.pose.pose.orientation))
@@ -172,7 +175,6 @@ def add_scene(bag: Path, out: Path, params: MonowheelParams, *, namespace: str =
                                  quaternion(x=0.0, y=math.sin(half), z=0.0, w=math.cos(half))))
         return types[TF_TYPE](transforms=out)
 
-    counts = {TF_TOPIC: 0, DESCRIPTION_TOPIC: 0, 'skipped': 0}
     try:
         writer = BagWriter(out, library='monowheel_sim scene')
     except BagIOError as exc:
@@ -218,8 +220,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument('out', type=Path, help='the new bag directory (must not exist)')
     parser.add_argument('--params', type=Path, default=None,
                         help='vehicle parameter file of the run (default: the built-in vehicle)')
-    parser.add_argument('--node-name', default='/sim_node',
-                        help='node whose section of --params to read (default: /sim_node)')
+    parser.add_argument('--node-name', default=None,
+                        help='node whose section of --params to read (default: '
+                        'NAMESPACE/sim_node, the vehicle\'s sim_node)')
     parser.add_argument('--namespace', default='',
                         help="the vehicle's namespace in the bag, e.g. /mw1 (default: none)")
     return parser
@@ -230,8 +233,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         if args.params is not None:
-            params = load_vehicle(args.params, args.node_name,
-                                  other_keys=CONTROLLER_OPTION_NAMES + SIM_NODE_OPTION_NAMES)
+            # Read as the vehicle's sim_node read it: in its namespace, unless told otherwise.
+            node = args.node_name or f'{args.namespace.rstrip("/")}/sim_node'
+            params = load_run_vehicle(args.params, node)
             vehicle, source = f'vehicle file {args.params}', str(args.params)
         else:
             params, vehicle, source = MonowheelParams(), 'the built-in default vehicle', None
@@ -242,8 +246,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     skipped = (f'; {counts["skipped"]} joint states without frame_joint and wheel_joint '
                'skipped' if counts['skipped'] else '')
-    print(f'scene: {args.bag} -> {args.out}: {counts[TF_TOPIC]} /tf messages and the URDF of '
-          f'{vehicle} on /robot_description{skipped}')
+    without = (f'; {counts["without_odom"]} of them without odom -> base_link (no odom '
+               'sample of their stamp in the bag)' if counts['without_odom'] else '')
+    print(f'scene: {args.bag} -> {args.out}: {counts[TF_TOPIC]} /tf messages{without} and the '
+          f'URDF of {vehicle} on /robot_description{skipped}')
     return 0
 
 

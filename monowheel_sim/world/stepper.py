@@ -35,6 +35,8 @@ from dataclasses import dataclass
 import math
 from typing import Any
 
+import numpy as np
+
 from ..model import InputError, MonowheelModel, State
 from ..model.integrator import advance
 
@@ -223,11 +225,9 @@ class Stepper:
 
     def _run_compiled(self, n: int) -> int:
         """:meth:`run` with the compiled step: one call per run of steps with equal couples."""
-        import numpy as np
-
-        from ..model.batch import CompiledVehicle
-
         if self._vehicle is None:
+            from ..model.batch import CompiledVehicle  # numba: only where it is asked for
+
             self._vehicle = CompiledVehicle(self.model)
         dt = self.dt
         ce_held, ce_end = self.torque.window(self.timeout_steps)
