@@ -507,8 +507,10 @@ def main(argv: list[str] | None = None) -> int:
     except SceneError as exc:
         print(f'demo: {exc}', file=sys.stderr)
         return 1
+    without = f', {scene["without_odom"]} without odom' if scene['without_odom'] else ''
     rows.append(('scene (3D)', f'{run_dir / "scene"} (the bag, /tf and the URDF: '
-                               f'{scene["/tf"]} transforms; foxglove/monowheel_layout.json)'))
+                               f'{scene["/tf"]} transforms{without}; '
+                               'foxglove/monowheel_layout.json)'))
     table = format_table(rows)
     (run_dir / 'summary.txt').write_text(table + '\n', encoding='utf-8')
     (run_dir / 'run.json').write_text(json.dumps(
