@@ -50,7 +50,7 @@ def _kept(states: Any) -> list[list[str]]:
     rows = list(range(0, len(states), EVERY))
     if rows[-1] != len(states) - 1:
         rows.append(len(states) - 1)
-    return [[repr(float(v)) for v in states[k]] for k in rows]
+    return [[repr(float(v)) for v in states[k][:4]] for k in rows]
 
 
 def compute(params: Any, drive_couple: float) -> dict[str, Any]:

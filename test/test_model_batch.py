@@ -184,11 +184,13 @@ def test_the_compiled_vehicle_row_has_every_coefficient():
 
     assert _vehicle(True, False, True, batch._coefficients[0]) == c
     assert _vehicle(True, False, False, batch._coefficients[0]) == MonowheelModel(p).free
-    # The envelope's fields are the Coefficients' last ones, in the same order.
+    # The envelope's fields follow ``jump`` in the Coefficients, in the same order.
     from monowheel_sim.model.powertrain import Envelope
 
-    assert Coefficients._fields[-len(Envelope._fields):] == Envelope._fields
-    assert tuple(c[-len(Envelope._fields):]) == tuple(p.envelope)
+    first = Coefficients._fields.index('jump') + 1
+    last = first + len(Envelope._fields)
+    assert Coefficients._fields[first:last] == Envelope._fields
+    assert tuple(c[first:last]) == tuple(p.envelope)
 
 
 def test_bad_profile_values_are_rejected():
@@ -225,7 +227,7 @@ def test_the_compiled_vehicle_is_the_scalar_step_bit_for_bit(variant):
         vehicle = CompiledVehicle(model)
         for x0 in ((0.0, 0.0, 0.0, 0.0), (0.1, 0.0, 0.0, 1.0), (0.2, 1.0, 0.3, 0.3),
                    (0.0, 0.0, 0.0, -1.0)):
-            x = x0
+            x = model.check_state(x0)
             for k in range(30):  # 30 periods of 10 steps, the couples changing between them
                 ce, cb = _engine_hard(k * 0.1), _brake(k * 0.1)
                 got = vehicle.run(x, ce, cb, 0.01, 10)

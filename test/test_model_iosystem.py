@@ -84,5 +84,5 @@ def test_python_controls_solver_follows_our_integrator() -> None:
                                                              np.zeros_like(t)]), x0,
                                          solve_ivp_kwargs={'rtol': 1e-10, 'atol': 1e-12})
     ours = simulate(MODEL, 2.0, dt=1e-3, engine_torque=1.5, initial_state=x0)
-    assert np.max(np.abs(resp.states.T - ours.state[::10])) < 1e-6
+    assert np.max(np.abs(resp.states.T - ours.state[::10, :4])) < 1e-6
     assert resp.outputs[0] == pytest.approx(PARAMS.wheel_radius * resp.states[3])

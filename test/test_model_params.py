@@ -37,7 +37,8 @@ def test_names_are_exactly_the_issue_names():
         'body_cog_angle', 'body_inertia', 'rim_drive_radius', 'pinion_radius', 'gear_ratio',
         'pinion_inertia', 'engine_inertia', 'drivetrain_efficiency',
         'rolling_resistance_length', 'air_drag_coefficient', 'drag_height', 'bearing_damping',
-        'friction_coefficient', 'gravity', 'max_engine_torque', 'max_engine_power',
+        'friction_coefficient', 'kinetic_friction_coefficient', 'road_grade', 'gravity',
+        'max_engine_torque', 'max_engine_power',
         'max_engine_speed', 'max_engine_braking_torque', 'max_engine_braking_power', *curve,
         'max_brake_torque')
     assert names == PARAMETER_NAMES
@@ -51,7 +52,8 @@ def test_default_vehicle_is_the_specified_one():
         'rim_drive_radius': 0.70, 'pinion_radius': 0.05, 'gear_ratio': 5.0,
         'pinion_inertia': 0.002, 'engine_inertia': 0.003, 'drivetrain_efficiency': 0.95,
         'rolling_resistance_length': 0.009, 'air_drag_coefficient': 0.35, 'drag_height': 0.0,
-        'bearing_damping': 0.5, 'friction_coefficient': 0.9, 'gravity': 9.81,
+        'bearing_damping': 0.5, 'friction_coefficient': 0.9,
+        'kinetic_friction_coefficient': 0.75, 'road_grade': 0.0, 'gravity': 9.81,
         'max_engine_torque': 10.0, 'max_engine_power': 6000.0,
         'max_engine_speed': 300.0 * math.pi, 'max_engine_braking_torque': 10.0,
         'max_engine_braking_power': 6000.0,

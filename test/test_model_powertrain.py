@@ -183,10 +183,10 @@ def test_envelope_kinks_are_located_so_rk4_keeps_its_order():
         return simulate(model, 2.0, dt=dt, engine_torque=10.0, initial_state=x0).state[-1]
 
     def clamped_at_start(dt):
-        x = x0
+        x = model.check_state(x0)
         for _ in range(round(2.0 / dt)):
             ce, cb = limit_couples(p, 10.0, 0.0, model.engine_speed(x))
-            x = advance_vehicle(model.free, x, ce, cb, dt)
+            x = advance_vehicle(model.free, x, ce, cb, dt, True)
         return np.array(x)
 
     errors, orders = _orders(in_step)

@@ -214,7 +214,7 @@ def test_slip_accelerations_match_symbolic_derivation(variant, full_slip, paper_
     worst = 0.0
     for _ in range(200):
         p = _random_params(rng)
-        model = MonowheelModel(p, variant)
+        model = MonowheelModel(p, variant, ideal_rolling=True)
         th1 = rng.uniform(-math.pi, math.pi)
         th2 = rng.uniform(-10, 10)
         w1, w2 = rng.uniform(-6, 6, size=2)
@@ -235,7 +235,7 @@ def test_full_normal_and_tangential_forces_match_momentum_balance():
     rng = np.random.default_rng(7)
     for _ in range(50):
         p = _random_params(rng)
-        model = MonowheelModel(p)
+        model = MonowheelModel(p, ideal_rolling=True)
         x = (rng.uniform(-3, 3), 0.0, *rng.uniform(0.5, 5, size=2))
         e = model.evaluate(x, 3.0, 0.0, apply_limits=False)
         # Fy depends on the frame acceleration: substitute the model's value into the formula.
@@ -257,7 +257,7 @@ def test_wheel_stuck_reaction_matches_symbolic_derivation():
     res = [r.subs(a2s, 0) for r in res]
     fn = _LinearSolution(res, [a1s, LAM])
     p = MonowheelParams()
-    model = MonowheelModel(p)
+    model = MonowheelModel(p, ideal_rolling=True)
     for th1, w1, ce in ((0.0, 0.0, 0.05), (0.01, 0.05, -0.05), (-0.01, -0.05, 0.02)):
         x = (th1, 1.0, w1, 0.0)
         e = model.evaluate(x, ce, 0.0)
@@ -276,7 +276,7 @@ def test_brake_stuck_reaction_matches_symbolic_derivation():
     res = [r.subs(a2s, a1s) for r in res]
     fn = _LinearSolution(res, [a1s, LAM])
     p = MonowheelParams()
-    model = MonowheelModel(p)
+    model = MonowheelModel(p, ideal_rolling=True)
     for th1, w, ce in ((0.0, 3.0, 0.0), (0.4, 1.0, 2.0), (-0.3, -2.0, -1.0)):
         x = (th1, 0.0, w, w)
         e = model.evaluate(x, ce, 600.0)
@@ -304,7 +304,7 @@ def test_held_engine_couple_matches_symbolic_derivation(variant):
     fn = _LinearSolution(res, [a1s, LAM])
     for _ in range(40):
         p = _random_params(rng)
-        model = MonowheelModel(p, variant)
+        model = MonowheelModel(p, variant, ideal_rolling=True)
         th1 = rng.uniform(-0.5, 0.5)
         w1 = rng.uniform(-0.5, 0.5)
         w2 = p.max_engine_speed / p.engine_ratio + (w1 if variant == 'full' else 0.0)
@@ -340,7 +340,7 @@ def test_printed_variant_is_eqs_20_and_21_as_printed():
     worst = 0.0
     for _ in range(200):
         p = _random_params(rng)
-        model = MonowheelModel(p, 'printed')
+        model = MonowheelModel(p, 'printed', ideal_rolling=True)
         th1 = rng.uniform(-math.pi, math.pi)
         w1, w2 = rng.uniform(-6, 6, size=2)
         ce = rng.uniform(-20, 20)

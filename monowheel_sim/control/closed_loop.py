@@ -25,7 +25,7 @@ compare with the ROS run.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 import math
 
@@ -67,7 +67,7 @@ class ClosedLoopRun:
 def run_closed_loop(model: MonowheelModel, controller: SpeedController,
                     setpoint: Callable[[float], float], duration: float, *,
                     dt: float = 1e-3, delay_steps: int | Callable[[int], int] = 1,
-                    initial_state: State = (0.0, 0.0, 0.0, 0.0),
+                    initial_state: Sequence[float] = (0.0, 0.0, 0.0, 0.0),
                     stop: Callable[[State], bool] | None = None,
                     cmd_timeout: float = 0.0,
                     report_delay: bool = False) -> ClosedLoopRun:
@@ -83,7 +83,7 @@ def run_closed_loop(model: MonowheelModel, controller: SpeedController,
     per = max(1, round(controller.options.period / dt))
     n = round(duration / dt)
     timeout_steps = math.ceil(cmd_timeout / dt - 1e-9) if cmd_timeout > 0.0 else 0
-    state: State = initial_state
+    state: State = model.check_state(initial_state)
     pending: list[tuple[int, float, float]] = []
     ce = cb = 0.0
     last_effect = -1

@@ -57,7 +57,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 import numpy as np
 import numpy.typing as npt
 
-from ..model import MonowheelModel, MonowheelParams, cruise
+from ..model import MonowheelModel, MonowheelParams, State, cruise
 from ..model.batch import BatchModel, CompiledVehicle, simulate_batch
 
 __all__ = ['EnvConfig', 'MonowheelEnv', 'MonowheelVectorEnv', 'observe']
@@ -164,17 +164,20 @@ def _reward(cfg: EnvConfig, v: Any, target: Any, ce: Any, cb: Any, ce_max: Any, 
 def observe(params: MonowheelParams, state: Sequence[float], target: float) -> Array:
     """Return the observation (psi, theta1_dot, v, v_ref) of a state, as a step returns it.
 
-    ``state`` is (theta1, theta2, theta1_dot, theta2_dot) [rad, rad/s], ``target`` the target
-    speed [m/s]. Also for a state that came from elsewhere, e.g. sim_node's ``joint_states``
-    in lockstep, so that a policy sees the same observation in both worlds.
+    ``state`` is the model's 8 values, or (theta1, theta2, theta1_dot, theta2_dot) [rad,
+    rad/s] of a rolling tyre; ``target`` the target speed [m/s]. v is the wheel centre's speed
+    along the road, R * theta2_dot plus the slip speed. Also for a state that came from
+    elsewhere, e.g. sim_node's ``joint_states`` in lockstep, so that a policy sees the same
+    observation in both worlds.
     """
-    th1, _, w1, w2 = state
-    return np.array([_frame_angle(params, th1), w1, params.wheel_radius * w2, target])
+    th1, w1, w2 = state[0], state[2], state[3]
+    v = params.wheel_radius * w2 + (state[5] if len(state) > 4 else 0.0)
+    return np.array([_frame_angle(params, th1), w1, v, target])
 
 
-def _start(p: MonowheelParams, speed: float) -> tuple[float, float, float, float]:
+def _start(p: MonowheelParams, speed: float) -> State:
     theta1 = cruise(p, speed).theta1 if speed > 0.0 else 0.5 * math.pi - p.body_cog_angle
-    return (theta1, 0.0, 0.0, speed / p.wheel_radius)
+    return (theta1, 0.0, 0.0, speed / p.wheel_radius, 0.0, 0.0, 0.0, 0.0)
 
 
 def _draw(rng: np.random.Generator, cfg: EnvConfig, options: dict[str, Any] | None
@@ -214,8 +217,8 @@ class MonowheelEnv(gym.Env[Any, Any]):
         return observe(self.config.params, self._state, self._target)
 
     @property
-    def state(self) -> tuple[float, float, float, float]:
-        """The vehicle's state (theta1, theta2, theta1_dot, theta2_dot) [rad, rad/s] now."""
+    def state(self) -> State:
+        """The vehicle's state now (the model's 8 values: :data:`~monowheel_sim.model.State`)."""
         return self._state
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
@@ -237,10 +240,11 @@ class MonowheelEnv(gym.Env[Any, Any]):
         psi = _frame_angles(p.body_cog_angle, states[:, 0])
         terminated = bool(np.any(np.abs(psi) > cfg.max_frame_angle))
         x = (float(states[-1, 0]), float(states[-1, 1]), float(states[-1, 2]),
-             float(states[-1, 3]))
+             float(states[-1, 3]), float(states[-1, 4]), float(states[-1, 5]),
+             float(states[-1, 6]), float(states[-1, 7]))
         self._state = x
         self._periods += 1
-        v = p.wheel_radius * x[3]
+        v = p.wheel_radius * x[3] + x[5]  # the wheel centre's speed along the road
         reward = float(_reward(cfg, v, self._target, ce, cb, p.max_engine_torque,
                                p.max_brake_torque))
         if terminated:
@@ -296,7 +300,7 @@ class MonowheelVectorEnv(VectorEnv[Any, Any, Any]):
         self._alpha = np.array([v.body_cog_angle for v in vehicles])
         self._ce_max = np.array([v.max_engine_torque for v in vehicles])
         self._cb_max = np.array([v.max_brake_torque for v in vehicles])
-        self._state = np.zeros((num_envs, 4))
+        self._state = np.zeros((num_envs, 8))
         self._target = np.zeros(num_envs)
         self._periods = np.zeros(num_envs, dtype=np.int64)
         self._autoreset = np.zeros(num_envs, dtype=bool)
@@ -310,7 +314,8 @@ class MonowheelVectorEnv(VectorEnv[Any, Any, Any]):
 
     def _observe(self) -> Array:
         psi = _frame_angles(self._alpha, self._state[:, 0])
-        return np.column_stack([psi, self._state[:, 2], self._radius * self._state[:, 3],
+        return np.column_stack([psi, self._state[:, 2],
+                                self._radius * self._state[:, 3] + self._state[:, 5],
                                 self._target])
 
     def reset(self, *, seed: int | list[int | None] | None = None,
@@ -338,7 +343,7 @@ class MonowheelVectorEnv(VectorEnv[Any, Any, Any]):
         moving = ~self._autoreset
         self._state[moving] = run.state[-1][moving]
         self._periods[moving] += 1
-        v = self._radius * self._state[:, 3]
+        v = self._radius * self._state[:, 3] + self._state[:, 5]  # along the road
         reward = _reward(cfg, v, self._target, a[:, 0], a[:, 1], self._ce_max, self._cb_max)
         reward = np.where(terminated, reward - cfg.termination_penalty, reward)
         truncated = ~terminated & (self._periods >= cfg.max_periods)

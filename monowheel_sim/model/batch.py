@@ -20,8 +20,10 @@ it), compiled with numba and run in parallel over the vehicles (:mod:`.compiled`
 numba the same code runs in CPython, slowly). ``test/test_model_batch.py`` checks that a
 batch and the scalar model give identical trajectories.
 
-States are arrays of shape (N, 4) in the model's state order (theta1, theta2, theta1_dot,
-theta2_dot) [rad, rad/s]; couples are arrays of shape (N,) or scalars [N m].
+States are arrays of shape (N, 8) in the model's state order (theta1, theta2, theta1_dot,
+theta2_dot, slip, slip_speed, clearance, clearance_rate) [rad, rad/s, m, m/s]; an initial
+state may be given as (N, 4) or (4,) for tyres rolling on the road. Couples are arrays of
+shape (N,) or scalars [N m].
 """
 
 from __future__ import annotations
@@ -99,7 +101,7 @@ class BatchModel:
 
     def step(self, state: npt.ArrayLike, engine_torque: npt.ArrayLike,
              brake_torque: npt.ArrayLike, dt: float, steps: int = 1) -> Array:
-        """Advance every vehicle ``steps`` steps of ``dt`` [s], couples held; return (N, 4).
+        """Advance every vehicle ``steps`` steps of ``dt`` [s], couples held; return (N, 8).
 
         The couples are requests: each vehicle's limits act on them within every step, as in
         :func:`~monowheel_sim.model.integrator.advance`. One kernel call for all the steps
@@ -113,32 +115,39 @@ class BatchModel:
         if isinstance(steps, bool) or not isinstance(steps, int) or steps < 1:
             msg = f'steps: must be an integer >= 1, got {steps!r}'
             raise InputError(msg)
-        unused = np.empty((0, self.n, 4))
+        unused = np.empty((0, self.n, 8))
         _run(self._full, self._printed, self._coefficients, x, ce[:, None], cb[:, None],
-             float(dt), steps, True, 0, steps, steps, False, unused, unused)
+             float(dt), steps, True, 0, steps, steps, False, unused, unused,
+             np.empty(self.n))
         return x
 
     def _advance_steps(self, state: Array, engine_torque: Array, brake_torque: Array,
                        dt: float, *, steps: int, apply_limits: bool, first_step: int,
-                       n_steps: int, every: int, samples: Array, envelope: Array) -> None:
-        """Advance ``state`` (N, 4) in place over ``steps`` steps of ``dt`` [s].
+                       n_steps: int, every: int, samples: Array, envelope: Array,
+                       departed: Array) -> None:
+        """Advance ``state`` (N, 8) in place over ``steps`` steps of ``dt`` [s].
 
         ``engine_torque`` and ``brake_torque`` are (N or 1, steps or 1): per vehicle or shared
         by all, per step or held (see ``_sample``);
         step ``first_step + k + 1`` is stored into ``samples`` (m, N, 4) when it is a multiple
         of ``every`` (row (first_step + k + 1) // every) or the last of ``n_steps``;
         ``envelope`` (2, N, 4) is updated with the per-vehicle minimum and maximum over every
-        step.
+        step; ``departed`` (N,) holds, per vehicle, the first step after which its tyre had
+        left rolling (-1 while it has not).
         """
         _run(self._full, self._printed, self._coefficients, state, engine_torque,
              brake_torque, dt, steps, apply_limits, first_step, n_steps, every, True, samples,
-             envelope)
+             envelope, departed)
 
 
 def _check_state(state: npt.ArrayLike, n: int) -> Array:
+    """Return a copy (N, 8) of states given as (N, 4) (rolling tyres) or (N, 8)."""
     x = np.array(state, dtype=float, order='C')  # a copy: it is advanced in place
-    if x.shape != (n, 4) or not np.isfinite(x).all():
-        msg = f'state: must be a finite array of shape ({n}, 4), got shape {x.shape}'
+    if x.ndim == 2 and x.shape == (n, 4):
+        x = np.concatenate([x, np.zeros((n, 4))], axis=1)
+    if x.shape != (n, 8) or not np.isfinite(x).all() or (x[:, 6] < 0.0).any():
+        msg = (f'state: must be a finite array of shape ({n}, 4) or ({n}, 8) with clearances '
+               f'>= 0, got shape {x.shape}')
         raise InputError(msg)
     return x
 
@@ -192,6 +201,8 @@ def _vehicle(full: bool, printed: bool, limited: bool, r: Array) -> Coefficients
     if not limited:
         on = False
     curve = r[27] != 0.0
+    contact = r[48] != 0.0
+    graded = r[52] != 0.0
     return Coefficients(
         full, printed, float(r[0]), float(r[1]), float(r[2]), float(r[3]), float(r[4]),
         float(r[5]), float(r[6]), float(r[7]), float(r[8]), float(r[9]), float(r[10]),
@@ -200,40 +211,52 @@ def _vehicle(full: bool, printed: bool, limited: bool, r: Array) -> Coefficients
         float(r[24]), float(r[25]), float(r[26]), curve, float(r[28]), float(r[29]),
         float(r[30]), float(r[31]), float(r[32]), float(r[33]), float(r[34]), float(r[35]),
         float(r[36]), float(r[37]), float(r[38]), float(r[39]), float(r[40]), float(r[41]),
-        float(r[42]), float(r[43]), float(r[44]), float(r[45]), float(r[46]), float(r[47]))
+        float(r[42]), float(r[43]), float(r[44]), float(r[45]), float(r[46]), float(r[47]),
+        contact, float(r[49]), float(r[50]), float(r[51]), graded, float(r[53]), float(r[54]),
+        float(r[55]))
 
 
 def _run(full: bool, printed: bool, coefficients: Array, x: Array, ce: Array, cb: Array,
          dt: float, steps: int, apply_limits: bool, first_step: int, n_steps: int,
-         every: int, record: bool, samples: Array, envelope: Array) -> None:
+         every: int, record: bool, samples: Array, envelope: Array, departed: Array) -> None:
     """Advance each vehicle (in parallel) through the steps of one chunk: the batch kernel."""
     # A couple array is (N or 1, steps or 1): per vehicle or shared, per step or held.
     e_vehicle, e_step = min(ce.shape[0] - 1, 1), min(ce.shape[1] - 1, 1)
     b_vehicle, b_step = min(cb.shape[0] - 1, 1), min(cb.shape[1] - 1, 1)
     for i in prange(x.shape[0]):
         c = _vehicle(full, printed, apply_limits, coefficients[i])
-        s = (x[i, 0], x[i, 1], x[i, 2], x[i, 3])
+        s = (x[i, 0], x[i, 1], x[i, 2], x[i, 3], x[i, 4], x[i, 5], x[i, 6], x[i, 7])
         if record:
-            lo = (envelope[0, i, 0], envelope[0, i, 1], envelope[0, i, 2], envelope[0, i, 3])
-            hi = (envelope[1, i, 0], envelope[1, i, 1], envelope[1, i, 2], envelope[1, i, 3])
+            lo = (envelope[0, i, 0], envelope[0, i, 1], envelope[0, i, 2], envelope[0, i, 3],
+                  envelope[0, i, 4], envelope[0, i, 5], envelope[0, i, 6], envelope[0, i, 7])
+            hi = (envelope[1, i, 0], envelope[1, i, 1], envelope[1, i, 2], envelope[1, i, 3],
+                  envelope[1, i, 4], envelope[1, i, 5], envelope[1, i, 6], envelope[1, i, 7])
         # Steps to the next sample (no division per step); the last step is always kept.
         wait = every - first_step % every
+        e_was = b_was = 0.0
         for k in range(steps):
             e = ce[i * e_vehicle, k * e_step]
             b = cb[i * b_vehicle, k * b_step]
-            s = advance_vehicle(c, s, e, b, dt)
+            slip = s[4]
+            s = advance_vehicle(c, s, e, b, dt, k == 0 or e != e_was or b != b_was)
+            e_was, b_was = e, b
             if record:
-                lo = (min(lo[0], s[0]), min(lo[1], s[1]), min(lo[2], s[2]), min(lo[3], s[3]))
-                hi = (max(hi[0], s[0]), max(hi[1], s[1]), max(hi[2], s[2]), max(hi[3], s[3]))
+                lo = (min(lo[0], s[0]), min(lo[1], s[1]), min(lo[2], s[2]), min(lo[3], s[3]),
+                      min(lo[4], s[4]), min(lo[5], s[5]), min(lo[6], s[6]), min(lo[7], s[7]))
+                hi = (max(hi[0], s[0]), max(hi[1], s[1]), max(hi[2], s[2]), max(hi[3], s[3]),
+                      max(hi[4], s[4]), max(hi[5], s[5]), max(hi[6], s[6]), max(hi[7], s[7]))
+                if departed[i] < 0.0 and (s[4] != slip or s[5] != 0.0 or s[6] != 0.0
+                                          or s[7] != 0.0):
+                    departed[i] = first_step + k + 1
                 wait -= 1
                 done = first_step + k + 1
                 if wait == 0 or done == n_steps:
                     j = done // every if wait == 0 else done // every + 1
-                    for q in range(4):
+                    for q in range(8):
                         samples[j, i, q] = s[q]
                 if wait == 0:
                     wait = every
-        for q in range(4):
+        for q in range(8):
             x[i, q] = s[q]
             if record:
                 envelope[0, i, q] = lo[q]
@@ -251,10 +274,10 @@ def _steps_one(full: bool, printed: bool, limited: bool, row: Array, x: Array, c
                cb: float, dt: float, out: Array) -> None:
     """Advance one vehicle ``out.shape[0]`` steps, couples held; out[k] = state after k + 1."""
     c = _vehicle(full, printed, limited, row)
-    s = (x[0], x[1], x[2], x[3])
+    s = (x[0], x[1], x[2], x[3], x[4], x[5], x[6], x[7])
     for k in range(out.shape[0]):
-        s = advance_vehicle(c, s, ce, cb, dt)
-        for q in range(4):
+        s = advance_vehicle(c, s, ce, cb, dt, k == 0)
+        for q in range(8):
             out[k, q] = s[q]
 
 
@@ -286,7 +309,9 @@ class CompiledVehicle:
 
     def run(self, state: npt.ArrayLike, engine_torque: float, brake_torque: float, dt: float,
             steps: int) -> Array:
-        """Return the states (steps, 4) [rad, rad/s] after each of ``steps`` steps of ``dt``.
+        """Return the states (steps, 8) after each of ``steps`` steps of ``dt`` [s].
+
+        ``state`` is 8 values (:data:`~.dynamics.State`) or 4 for a tyre rolling on the road.
 
         ``engine_torque`` and ``brake_torque`` [N m] are the requests held over every step
         (the vehicle's limits act inside each, as in the scalar model). Raises
@@ -294,14 +319,16 @@ class CompiledVehicle:
         ``dt <= 0`` or ``steps < 1``.
         """
         x = np.asarray(state, dtype=np.float64)
+        if x.shape == (4,):
+            x = np.concatenate([x, np.zeros(4)])
         ce, cb, h = float(engine_torque), float(brake_torque), float(dt)
-        if (x.shape != (4,) or not np.isfinite(x).all() or not math.isfinite(ce)
+        if (x.shape != (8,) or not np.isfinite(x).all() or not math.isfinite(ce)
                 or not math.isfinite(cb) or cb < 0.0 or not (h > 0.0 and math.isfinite(h))
                 or steps < 1):
-            msg = (f'state (4 finite values), couples (finite, brake >= 0), dt > 0 and '
+            msg = (f'state (4 or 8 finite values), couples (finite, brake >= 0), dt > 0 and '
                    f'steps >= 1: got {x.tolist()!r}, {ce!r}, {cb!r}, {h!r}, {steps!r}')
             raise InputError(msg)
-        out = np.empty((int(steps), 4))
+        out = np.empty((int(steps), 8))
         _steps_one(self._full, self._printed, self._limited, self._row, x, ce, cb, h, out)
         return out
 
@@ -329,15 +356,23 @@ def limit_couples_batch(model: BatchModel, engine_torque: npt.ArrayLike,
 class BatchResult:
     """Sampled trajectories and their envelope.
 
-    ``time`` (m,) [s] and ``state`` (m, N, 4), every ``every`` steps (and the last one);
-    ``minimum`` and ``maximum`` (N, 4): each vehicle's extreme state over every step, sampled
-    or not (a peak frame angle without keeping the whole trajectory).
+    ``time`` (m,) [s] and ``state`` (m, N, 8), every ``every`` steps (and the last one);
+    ``minimum`` and ``maximum`` (N, 8): each vehicle's extreme state over every step, sampled
+    or not (a peak frame angle without keeping the whole trajectory). ``departed`` (N,) [s]:
+    the end of the first step in which each vehicle's tyre left rolling (slid or lifted), NaN
+    if it rolled throughout: a result past that time is no longer the rolling model's.
     """
 
     time: Array
     state: Array
     minimum: Array
     maximum: Array
+    departed: Array
+
+    @property
+    def rolled(self) -> npt.NDArray[np.bool_]:
+        """Per vehicle: whether the tyre rolled without slip or lift-off over the whole run."""
+        return np.isnan(self.departed)
 
 
 Profile = float | npt.ArrayLike | Callable[[float], npt.ArrayLike]
@@ -365,10 +400,12 @@ def simulate_batch(model: BatchModel, duration: float, *, dt: float = 1e-3,
         msg = f'every: must be an integer >= 1, got {every!r}'
         raise InputError(msg)
     n_steps = max(0, math.ceil(duration / dt - 1e-9))
-    x = _check_state(np.broadcast_to(np.asarray(initial_state, dtype=float), (model.n, 4))
-                     if np.ndim(initial_state) == 1 else initial_state, model.n)
+    x0 = np.asarray(initial_state, dtype=float)
+    x = _check_state(np.broadcast_to(x0, (model.n, x0.shape[0])) if x0.ndim == 1 else x0,
+                     model.n)
     n_samples = 1 + n_steps // every + (1 if n_steps % every else 0)
-    samples = np.empty((n_samples, model.n, 4))
+    samples = np.empty((n_samples, model.n, 8))
+    departed = np.full(model.n, -1.0)
     samples[0] = x
     envelope = np.stack([x, x])
     times = np.array([0.0] + [k * dt for k in range(every, n_steps + 1, every)]
@@ -383,5 +420,6 @@ def simulate_batch(model: BatchModel, duration: float, *, dt: float = 1e-3,
         cb = _sample(brake_torque, ks, dt, model.n, 'brake_torque')
         model._advance_steps(x, ce, cb, dt, steps=len(ks), apply_limits=apply_limits,
                              first_step=k0, n_steps=n_steps, every=every, samples=samples,
-                             envelope=envelope)
-    return BatchResult(times, samples, envelope[0], envelope[1])
+                             envelope=envelope, departed=departed)
+    return BatchResult(times, samples, envelope[0], envelope[1],
+                       np.where(departed < 0.0, np.nan, departed * dt))

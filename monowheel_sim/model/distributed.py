@@ -133,7 +133,8 @@ def simulate_distributed(model: BatchModel, duration: float, *, client: Any,
     parts: list[BatchResult] = client.gather(futures)
     return BatchResult(parts[0].time, np.concatenate([p.state for p in parts], axis=1),
                        np.concatenate([p.minimum for p in parts], axis=0),
-                       np.concatenate([p.maximum for p in parts], axis=0))
+                       np.concatenate([p.maximum for p in parts], axis=0),
+                       np.concatenate([p.departed for p in parts], axis=0))
 
 
 # ---------------------------------------------------------------------- Monte Carlo

@@ -87,20 +87,34 @@ from .powertrain import (
     piece_value,
 )
 
-__all__ = ['VARIANTS', 'Coefficients', 'Mode', 'State', 'Variant']
+__all__ = ['CONTACT_NAMES', 'FLIGHT', 'ROLLING', 'VARIANTS', 'Coefficients', 'Mode', 'State',
+           'Variant']
 
 Variant = Literal['full', 'paper', 'printed']
 VARIANTS: tuple[Variant, ...] = ('full', 'paper', 'printed')
 
-#: (theta1, theta2, theta1_dot, theta2_dot) in rad and rad/s.
-State = tuple[float, float, float, float]
+#: (theta1, theta2, theta1_dot, theta2_dot, slip, slip_speed, clearance, clearance_rate) in
+#: rad, rad/s, m and m/s. ``slip`` = x - R * theta2 is the distance the tyre has slid (the
+#: wheel centre is at x = R * theta2 + slip along the road), ``slip_speed`` its rate (the
+#: velocity of the tyre's lowest point along the road), ``clearance`` the height of the tyre's
+#: lowest point above the road, ``clearance_rate`` its rate. Rolling: slip constant, the other
+#: three zero.
+State = tuple[float, float, float, float, float, float, float, float]
 
-#: Mode of the three exact elements: (rolling, relative, engine). Rolling and relative: +1 or
-#: -1 (slipping in that direction: the couple opposes it) or 0 (stuck: the couple is a
+#: Mode of the four exact elements: (rolling, relative, engine, contact). Rolling and relative:
+#: +1 or -1 (slipping in that direction: the couple opposes it) or 0 (stuck: the couple is a
 #: reaction within its limits). Engine (:mod:`.powertrain`): FREE (the requested couple acts),
 #: +piece / -piece (the upper / lower bound of the envelope acts, on that piece), HOLD (the
-#: engine speed is held at max_engine_speed by a reaction couple).
-Mode = tuple[int, int, int]
+#: engine speed is held at max_engine_speed by a reaction couple). Contact: ROLLING (0, the
+#: tyre rolls without slip), +1 / -1 (sliding with that sign of the slip speed: friction
+#: -mu_k * Fy * sign), FLIGHT (2, the tyre off the road).
+Mode = tuple[int, int, int, int]
+
+#: Contact modes (the fourth element of a :data:`Mode`; +1 and -1 are sliding).
+ROLLING = 0
+FLIGHT = 2
+#: Names of the contact modes, as the CSV column ``contact`` and the node's topics write them.
+CONTACT_NAMES = {ROLLING: 'rolling', 1: 'sliding', -1: 'sliding', FLIGHT: 'flight'}
 
 
 # ---------------------------------------------------------------------- the equations
@@ -135,7 +149,7 @@ class Coefficients(NamedTuple):
     damping: float  #: bearing damping [N m s/rad]
     m12s: float  #: mrho * R [kg m^2]
     gravity_moment: float  #: mrho * g [N m]
-    weight: float  #: mass * g [N]
+    weight: float  #: mass * g * cos(road_grade), gravity's normal component [N]
     spurious: float  #: coefficient of the printed eq. (20)'s spurious term, 2 M rho R [kg m^2]
     drag_arm: float  #: drag height above the axle, h - R (full variant) [m]
     lossy: bool  #: drivetrain efficiency below 1 (full variant)
@@ -170,6 +184,14 @@ class Coefficients(NamedTuple):
     tsafe: float  #: couple below every torque bound [N m]
     psafe: float  #: power below every power bound [W]
     wsafe: float  #: speed below the rev limiter's band [rad/s]
+    contact: bool  #: unilateral tyre contact with Coulomb friction (full variant)
+    mu_s: float  #: static friction coefficient [-]
+    mu_k: float  #: kinetic friction coefficient [-]
+    m22w: float  #: the wheel row's inertia without the translating mass, m22 - M R^2 [kg m^2]
+    graded: bool  #: road_grade differs from 0
+    gsin: float  #: sin(road_grade) [-]
+    gcos: float  #: cos(road_grade) [-]
+    slope_force: float  #: M g sin(road_grade), gravity's pull down the road [N]
 
 
 def brake_limit(c: Coefficients, cb: float) -> float:
@@ -244,12 +266,17 @@ def terms(c: Coefficients, th1: float, w1: float, w2: float,
     v = R * w2
     # Gravity on the inner body: -dV/dtheta1 with V = mrho * g * (1 - sin(phi)).
     f1 = c.gravity_moment * cphi
+    if c.graded:
+        # On a grade: -dV/dtheta1 with V = -mrho * g * sin(phi - grade).
+        f1 = c.gravity_moment * (cphi * c.gcos + sphi * c.gsin)
     if c.full:
         # Velocity product of Lagrange's equation for theta2: -d(m12)/dtheta1 * theta1_dot^2
         # (the theta1_dot * theta2_dot products cancel in both equations).
         # Air drag k*S*v|v| at the wheel centre's speed, lever R about the axle's virtual
         # displacement.
         f2 = m12s * cphi * w1 * w1 - c.drag * R * v * abs(v)
+        if c.graded:
+            f2 -= R * c.slope_force  # gravity's pull down the road, on x = R * theta2
         # Drivetrain couple between frame and wheel: +te on the wheel, the reaction on the
         # frame (which the paper omits). Bearing damping, an internal couple: drags the frame
         # along with the wheel.
@@ -265,21 +292,91 @@ def terms(c: Coefficients, th1: float, w1: float, w2: float,
         # Eq. (20) as printed: its spurious -2 M rho R theta1' theta2' cos(phi), on the right.
         # Eq. (21) as printed: +M rho R sin(phi) theta1'' and no theta1'^2 term.
         return (m12, -m12, f1 + c.spurious * cphi * w1 * w2,
-                te - c.drag * R * v * abs(v), c.weight, 0.0)
+                te - c.drag * R * v * abs(v) - R * c.slope_force, c.weight, 0.0)
     f2 = m12s * cphi * w1 * w1 - c.drag * R * v * abs(v)
+    if c.graded:
+        f2 -= R * c.slope_force
     # Paper: engine couple on the wheel only; Crr = s * M * g, a constant normal force.
     return m12, m12, f1, f2 + te, c.weight, 0.0
 
 
-def slipping(c: Coefficients, m12: float, m21: float, f1: float, f2: float, fy0: float,
-             fy1: float, sr: int, bslip: float,
+def loose_terms(c: Coefficients, x: State, te: float, sc: int) -> tuple[
+        float, float, float, float, float, float, float, float, float, float, float, float]:
+    """Return the full variant's equations with the tyre sliding (``sc`` +1 or -1) or flying.
+
+    The wheel centre's position x along the road (and in flight its height y) are free
+    coordinates. Their equations,
+
+        M x'' - mrho sin(phi) theta1'' = Fx - M g sin(grade) - D + mrho cos(phi) theta1'^2
+        M y'' - mrho cos(phi) theta1'' = Fy - M g cos(grade) - mrho sin(phi) theta1'^2,
+
+    with Fx = -mu_k * sc * Fy (sliding; Fy from the second with y'' = 0) or Fx = Fy = 0
+    (flight), give x'' = x0 + x1 * theta1'' and y'' = y0 + y1 * theta1''; put into the
+    equations of theta1 and theta2 they leave the 2x2 system of the rolling case, with its
+    rows changed. Returns (m11, m12, m21, m22, f1, f2, fy0, fy1, x0, x1, y0, y1) for
+    :func:`solved` and the accelerations of x and y; D = k*S * x'|x'| is the drag.
+    """
+    phi = c.alpha + x[0]
+    sphi = math.sin(phi)
+    cphi = math.cos(phi)
+    w1, w2 = x[2], x[3]
+    R = c.R
+    mrho = c.mrho
+    v = R * w2 + x[5]  # the wheel centre's velocity along the road
+    dv = c.drag * v * abs(v)
+    f1 = c.gravity_moment * cphi
+    if c.graded:
+        f1 = c.gravity_moment * (cphi * c.gcos + sphi * c.gsin)
+    d = c.damping * (w2 - w1)
+    f1 = f1 - te + d
+    if c.drag_arm != 0.0:
+        f1 -= c.drag_arm * dv
+    f2 = te - d
+    inv = 1.0 / c.mass
+    along = mrho * cphi * w1 * w1 - c.slope_force - dv
+    if sc == FLIGHT:
+        x0 = along * inv
+        x1 = mrho * sphi * inv
+        y0 = (-c.weight - mrho * sphi * w1 * w1) * inv
+        y1 = mrho * cphi * inv
+        return (c.m11 - mrho * (sphi * x1 + cphi * y1), c.m12c, c.m12c, c.m22w,
+                f1 + mrho * (sphi * x0 + cphi * y0), f2, 0.0, 0.0, x0, x1, y0, y1)
+    k = c.mu_k * sc  # Fx = -k * Fy
+    fy0 = c.weight + mrho * sphi * w1 * w1
+    fy1 = -mrho * cphi
+    x0 = (along - k * fy0) * inv
+    x1 = (mrho * sphi - k * fy1) * inv
+    # theta2's row gets the friction's moment -R * Fx = R * k * (fy0 + fy1 * theta1'').
+    return (c.m11 - mrho * sphi * x1, c.m12c, c.m12c - R * k * fy1, c.m22w,
+            f1 + mrho * sphi * x0, f2 + R * k * fy0, fy0, fy1, x0, x1, 0.0, 0.0)
+
+
+def rolling_forces(c: Coefficients, x: State, a1: float, a2: float) -> tuple[float, float]:
+    """Return (Fx, Fy) [N] of the road on a rolling tyre (forward and up positive).
+
+    From the momentum of the whole vehicle (moving-CoG mass mrho), in road axes:
+    Fx - M g sin(grade) - D = M R theta2'' - mrho (sin(phi) theta1'' + cos(phi) theta1'^2) and
+    Fy - M g cos(grade) = mrho (sin(phi) theta1'^2 - cos(phi) theta1'').
+    """
+    phi = c.alpha + x[0]
+    sphi = math.sin(phi)
+    cphi = math.cos(phi)
+    w1 = x[2]
+    v = c.R * x[3]
+    fx = (c.mass * c.R * a2 - c.mrho * (sphi * a1 + cphi * w1 * w1) + c.drag * v * abs(v)
+          + c.slope_force)
+    return fx, c.weight + c.mrho * (sphi * w1 * w1 - cphi * a1)
+
+
+def slipping(c: Coefficients, m11: float, m12: float, m21: float, m22: float, f1: float,
+             f2: float, fy0: float, fy1: float, sr: int, bslip: float,
              extra: float) -> tuple[float, float, float, float, float]:
     """Both elements slipping: rolling couple sr * (s * Fy + extra), Fy linear in theta1''.
 
     Moving the Fy term to the left gives a non-symmetric 2x2 system, solved by Cramer's rule.
     Returns (theta1'', theta2'', rolling couple, brake couple, rolling limit).
     """
-    m11, m22, s = c.m11, c.m22, c.s
+    s = c.s
     a21 = m21 + sr * s * fy1
     b1 = f1 + bslip
     b2 = f2 - bslip - sr * (s * fy0 + extra)
@@ -289,20 +386,23 @@ def slipping(c: Coefficients, m12: float, m21: float, f1: float, f2: float, fy0:
     return a1, (m11 * b2 - a21 * b1) / det, sr * limit, bslip, limit
 
 
-def wheel_stuck(c: Coefficients, m21: float, f1: float, f2: float, fy0: float, fy1: float,
-                bslip: float, extra: float) -> tuple[float, float, float, float, float]:
+def wheel_stuck(c: Coefficients, m11: float, m21: float, f1: float, f2: float, fy0: float,
+                fy1: float, bslip: float,
+                extra: float) -> tuple[float, float, float, float, float]:
     """Wheel stuck (theta2'' = 0): the rolling couple is the reaction (same returns)."""
-    a1 = (f1 + bslip) / c.m11
+    a1 = (f1 + bslip) / m11
     return a1, 0.0, f2 - bslip - m21 * a1, bslip, c.s * (fy0 + fy1 * a1) + extra
 
 
-def brake_stuck(c: Coefficients, m12: float, f1: float, f2: float, fy0: float, fy1: float,
-                sr: int, extra: float) -> tuple[float, float, float, float, float]:
+def brake_stuck(c: Coefficients, m11: float, m12: float, m21: float, m22: float, f1: float,
+                f2: float, fy0: float, fy1: float, sr: int,
+                extra: float) -> tuple[float, float, float, float, float]:
     """Relative element stuck: frame and wheel accelerate together; the sum of rows drops B."""
     s = c.s
-    a = (f1 + f2 - sr * (s * fy0 + extra)) / (c.m11 + 2.0 * m12 + c.m22 + sr * s * fy1)
+    # (m12 + m21 is 2 * m12 exactly where they are equal: the rolling case's rounding.)
+    a = (f1 + f2 - sr * (s * fy0 + extra)) / (m11 + (m12 + m21) + m22 + sr * s * fy1)
     limit = s * (fy0 + fy1 * a) + extra
-    return a, a, sr * limit, (c.m11 + m12) * a - f1, limit
+    return a, a, sr * limit, (m11 + m12) * a - f1, limit
 
 
 def both_stuck(c: Coefficients, f1: float, f2: float, fy0: float,
@@ -324,19 +424,25 @@ def engine_couple(c: Coefficients, x: Sequence[float], ce: float, mode: Mode) ->
     return value if se > 0 else -value
 
 
-def held(c: Coefficients, x: State, cb: float,
-         mode: Mode) -> tuple[float, float, float, float, float, float]:
+def held(c: Coefficients, x: State, cb: float, mode: Mode) -> tuple[
+        float, float, float, float, float, float, float, float, float]:
     """Engine speed held at max_engine_speed: the engine couple is the reaction.
 
     Full variant: theta1'' = theta2'' (the relative rotation is constant), the brake slipping;
-    paper variants: theta2'' = 0. Returns :func:`solve`'s values, the engine couple last.
+    paper variants: theta2'' = 0. Returns :func:`solve`'s values.
     """
-    sr, sb = mode[0], mode[1]
-    m12, m21, f1, f2, fy0, fy1 = terms(c, x[0], x[2], x[3], 0.0)
+    sr, sb, sc = mode[0], mode[1], mode[3]
+    x0 = x1 = y0 = y1 = 0.0
+    if sc == ROLLING:
+        m12, m21, f1, f2, fy0, fy1 = terms(c, x[0], x[2], x[3], 0.0)
+        m11, m22 = c.m11, c.m22
+    else:
+        m11, m12, m21, m22, f1, f2, fy0, fy1, x0, x1, y0, y1 = loose_terms(c, x, 0.0, sc)
     if c.full:
         bslip = cb * sb if cb > 0.0 else 0.0
         if sr != 0:
-            a, _, rr, reaction, limit = brake_stuck(c, m12, f1, f2, fy0, fy1, sr, 0.0)
+            a, _, rr, reaction, limit = brake_stuck(c, m11, m12, m21, m22, f1, f2, fy0, fy1,
+                                                    sr, 0.0)
         else:
             a, _, rr, reaction, limit = both_stuck(c, f1, f2, fy0, 0.0)
         # Frame: (m11 + m12) a = f1 - te + bslip, and the solver's reaction is bslip - te.
@@ -345,23 +451,28 @@ def held(c: Coefficients, x: State, cb: float,
             couple = te / (c.ne * c.eta) if te * sb > 0.0 else te / (c.ne * c.inv_eta)
         else:
             couple = te / c.ne
-        return a, a, rr, bslip, limit, couple
+        if sc == ROLLING:
+            return a, a, rr, bslip, limit, couple, 0.0, 0.0, fy0 + fy1 * a
+        return (a, a, rr, bslip, limit, couple, x0 + x1 * a - c.R * a, y0 + y1 * a,
+                fy0 + fy1 * a)
     # Wheel: m21 a1 = f2 + te - rr with the rolling element slipping (sr != 0 at speed).
-    a1, _, needed, _, limit = wheel_stuck(c, m21, f1, f2, fy0, fy1, 0.0, cb)
+    a1, _, needed, _, limit = wheel_stuck(c, m11, m21, f1, f2, fy0, fy1, 0.0, cb)
     rr = sr * limit
-    return a1, 0.0, rr, 0.0, limit, (rr - needed) / c.ne
+    return a1, 0.0, rr, 0.0, limit, (rr - needed) / c.ne, 0.0, 0.0, fy0 + fy1 * a1
 
 
-def solve(c: Coefficients, x: State, ce: float, cb: float,
-          mode: Mode) -> tuple[float, float, float, float, float, float]:
-    """Accelerations and couples in a given mode (no validation; internal use).
+def solve(c: Coefficients, x: State, ce: float, cb: float, mode: Mode) -> tuple[
+        float, float, float, float, float, float, float, float, float]:
+    """Accelerations, couples and forces in a given mode (no validation; internal use).
 
     ``ce`` is the requested engine couple and ``cb`` the brake couple after its clamp [N m].
     Returns (theta1_ddot, theta2_ddot, rolling_couple, brake_couple, rolling_limit,
-    engine_couple), the couples with the signs documented on :class:`Evaluation`. For a stuck
-    element the couple is the reaction that keeps its velocity constant; ``rolling_limit`` is
-    the largest rolling couple at this instant, s * Fy (plus Cb in the paper variants);
-    ``engine_couple`` is the engine's couple Ce after its envelope (in HOLD, the reaction).
+    engine_couple, slip_acceleration, clearance_acceleration, fy), the couples with the signs
+    documented on :class:`Evaluation`. For a stuck element the couple is the reaction that
+    keeps its velocity constant; ``rolling_limit`` is the largest rolling couple at this
+    instant, s * Fy (plus Cb in the paper variants); ``engine_couple`` is the engine's couple
+    Ce after its envelope (in HOLD, the reaction); the slip and clearance accelerations
+    [m/s^2] are 0 while rolling; ``fy`` [N] is the normal force (0 in flight).
     """
     se = mode[2]
     if se == HOLD:
@@ -373,8 +484,9 @@ def solve(c: Coefficients, x: State, ce: float, cb: float,
         couple = engine_couple(c, x, ce, mode)
         te = transmitted(c, couple, engine_side(c, mode, couple))
     sr, bslip, extra, sb = relative_couples(c, ce, cb, mode)
-    a1, a2, rr, brake, limit = accelerations(c, x, te, sr, bslip, extra, sb)
-    return a1, a2, rr, brake, limit, couple
+    a1, a2, rr, brake, limit, udd, zdd, fy = accelerations(c, x, te, sr, bslip, extra, sb,
+                                                           mode[3])
+    return a1, a2, rr, brake, limit, couple, udd, zdd, fy
 
 
 def relative_couples(c: Coefficients, ce: float, cb: float,
@@ -394,21 +506,37 @@ def relative_couples(c: Coefficients, ce: float, cb: float,
     return sr, 0.0, cb, 1
 
 
+def solved(c: Coefficients, m11: float, m12: float, m21: float, m22: float, f1: float,
+           f2: float, fy0: float, fy1: float, sr: int, bslip: float, extra: float,
+           sb: int) -> tuple[float, float, float, float, float]:
+    """Solve the system for the rolling and relative modes ``sr`` and ``sb``."""
+    if sr != 0 and sb != 0:
+        return slipping(c, m11, m12, m21, m22, f1, f2, fy0, fy1, sr, bslip, extra)
+    if sb != 0:
+        return wheel_stuck(c, m11, m21, f1, f2, fy0, fy1, bslip, extra)
+    if sr != 0:
+        return brake_stuck(c, m11, m12, m21, m22, f1, f2, fy0, fy1, sr, extra)
+    return both_stuck(c, f1, f2, fy0, extra)
+
+
 def accelerations(c: Coefficients, x: State, te: float, sr: int, bslip: float, extra: float,
-                  sb: int) -> tuple[float, float, float, float, float]:
+                  sb: int, sc: int) -> tuple[float, float, float, float, float, float, float,
+                                             float]:
     """:func:`solve` for a known drivetrain couple ``te`` on the wheel [N m] (not HOLD).
 
-    ``sr``, ``bslip``, ``extra``, ``sb``: :func:`relative_couples`. Returns (theta1_ddot,
-    theta2_ddot, rolling_couple, brake_couple, rolling_limit).
+    ``sr``, ``bslip``, ``extra``, ``sb``: :func:`relative_couples`; ``sc`` the contact mode.
+    Returns (theta1_ddot, theta2_ddot, rolling_couple, brake_couple, rolling_limit,
+    slip_acceleration, clearance_acceleration, fy).
     """
-    m12, m21, f1, f2, fy0, fy1 = terms(c, x[0], x[2], x[3], te)
-    if sr != 0 and sb != 0:
-        return slipping(c, m12, m21, f1, f2, fy0, fy1, sr, bslip, extra)
-    if sb != 0:
-        return wheel_stuck(c, m21, f1, f2, fy0, fy1, bslip, extra)
-    if sr != 0:
-        return brake_stuck(c, m12, f1, f2, fy0, fy1, sr, extra)
-    return both_stuck(c, f1, f2, fy0, extra)
+    if sc == ROLLING:
+        m12, m21, f1, f2, fy0, fy1 = terms(c, x[0], x[2], x[3], te)
+        a1, a2, rr, brake, limit = solved(c, c.m11, m12, m21, c.m22, f1, f2, fy0, fy1, sr,
+                                          bslip, extra, sb)
+        return a1, a2, rr, brake, limit, 0.0, 0.0, fy0 + fy1 * a1
+    m11, m12, m21, m22, f1, f2, fy0, fy1, x0, x1, y0, y1 = loose_terms(c, x, te, sc)
+    a1, a2, rr, brake, limit = solved(c, m11, m12, m21, m22, f1, f2, fy0, fy1, sr, bslip,
+                                      extra, sb)
+    return a1, a2, rr, brake, limit, x0 + x1 * a1 - c.R * a2, y0 + y1 * a1, fy0 + fy1 * a1
 
 
 def _candidate(k: int) -> int:
@@ -472,29 +600,48 @@ def _engine_candidate(c: Coefficients, ce: float, k: int) -> int:
     return CUT if ce > 0.0 else -CUT
 
 
-def _engine_at(c: Coefficients, x: State, ce: float, cb: float, sr: int, sb: int) -> int:
+def _engine_at(c: Coefficients, x: State, ce: float, cb: float, sr: int, sb: int,
+               sc: int) -> int:
     """Return the engine mode, for rolling and relative modes ``sr`` and ``sb``, valid at ``x``."""
     se, alternatives = engine_mode(c, x, ce, sr, sb)
     for k in range(alternatives):
         se = _engine_candidate(c, ce, k)
-        if mode_consistent(c, x, ce, cb, (sr, sb, se)):
+        if mode_consistent(c, x, ce, cb, (sr, sb, se, sc)):
             return se
     return se
 
 
 def _first_consistent(c: Coefficients, x: State, ce: float, cb: float, sr: int,
-                      sb: int) -> tuple[bool, int]:
-    """(found, engine mode): the first engine mode consistent with ``sr``, ``sb``."""
+                      sb: int, sc: int) -> tuple[bool, int]:
+    """(found, engine mode): the first engine mode consistent with ``sr``, ``sb``, ``sc``."""
     if engine_inside(c, x, ce):
-        return mode_consistent(c, x, ce, cb, (sr, sb, FREE)), FREE
+        return mode_consistent(c, x, ce, cb, (sr, sb, FREE, sc)), FREE
     se, alternatives = engine_mode(c, x, ce, sr, sb)
     if alternatives == 0:
-        return mode_consistent(c, x, ce, cb, (sr, sb, se)), se
+        return mode_consistent(c, x, ce, cb, (sr, sb, se, sc)), se
     for k in range(alternatives):
         se = _engine_candidate(c, ce, k)
-        if mode_consistent(c, x, ce, cb, (sr, sb, se)):
+        if mode_consistent(c, x, ce, cb, (sr, sb, se, sc)):
             return True, se
     return False, HOLD
+
+
+def contact_of(c: Coefficients, x: State) -> int:
+    """Return the contact mode that the state implies (its velocities, as for the elements).
+
+    Flight while the tyre is above the road or leaving it; sliding while the slip speed is not
+    zero; otherwise rolling, which :func:`mode_decided` checks against the friction cone.
+    """
+    if not c.contact:
+        return ROLLING
+    if x[6] > 0.0 or x[7] > 0.0:
+        return FLIGHT
+    u = x[5]
+    if u > 0.0:
+        return 1
+    if u < 0.0:
+        return -1
+    return ROLLING
 
 
 def mode_at(c: Coefficients, x: State, ce: float, cb: float) -> Mode:
@@ -503,8 +650,14 @@ def mode_at(c: Coefficients, x: State, ce: float, cb: float) -> Mode:
     For an element at rest (its velocity exactly zero; the engine: at max_engine_speed) the
     first consistent choice among stick, +slip and -slip is taken (the engine: hold, below,
     above): stick when the reaction it needs is within its limits, otherwise slip in the
-    direction the other forces drive it.
+    direction the other forces drive it. The contact mode is the one the state implies
+    (:func:`contact_of`); :func:`mode_decided` also checks it.
     """
+    return mode_with(c, x, ce, cb, contact_of(c, x))
+
+
+def mode_with(c: Coefficients, x: State, ce: float, cb: float, sc: int) -> Mode:
+    """:func:`mode_at` for a given contact mode ``sc``."""
     w1, w2 = x[2], x[3]
     sr0 = 1 if w2 > 0.0 else -1
     sb0 = 1 if w2 > w1 else -1
@@ -512,42 +665,78 @@ def mode_at(c: Coefficients, x: State, ce: float, cb: float) -> Mode:
     if w2 != 0.0 and not rel_on:
         # Fast path (the usual case, every step): both elements are moving.
         if not c.limited or ce == 0.0:
-            return sr0, sb0, FREE
+            return sr0, sb0, FREE, sc
         a = abs(ce)
         w = abs(c.ne * (w2 - w1) if c.full else c.ne * w2)
         if a < c.tsafe and w < c.wsafe and w * a < c.psafe:
-            return sr0, sb0, FREE  # engine_inside, inlined: this runs at every step
+            return sr0, sb0, FREE, sc  # engine_inside, inlined: this runs at every step
         se, alternatives = engine_mode(c, x, ce, sr0, sb0)
         if alternatives == 0:
-            return sr0, sb0, se
-        return sr0, sb0, _engine_at(c, x, ce, cb, sr0, sb0)
-    rolling_on = c.s > 0.0 or (not c.full and cb > 0.0)
+            return sr0, sb0, se, sc
+        return sr0, sb0, _engine_at(c, x, ce, cb, sr0, sb0, sc), sc
+    rolling_on = (c.s > 0.0 or (not c.full and cb > 0.0)) and sc != FLIGHT
     if not rolling_on and w2 == 0.0:
         sr0 = 1  # no rolling couple at all: its sign is irrelevant
     rest_r = rolling_on and w2 == 0.0
     rest_b = rel_on
     if not (rest_r or rest_b):
-        return sr0, sb0, _engine_at(c, x, ce, cb, sr0, sb0)
+        return sr0, sb0, _engine_at(c, x, ce, cb, sr0, sb0, sc), sc
     for i in range(3 if rest_r else 1):
         sr = _candidate(i) if rest_r else sr0
         for j in range(3 if rest_b else 1):
             sb = _candidate(j) if rest_b else sb0
-            found, se = _first_consistent(c, x, ce, cb, sr, sb)
+            found, se = _first_consistent(c, x, ce, cb, sr, sb, sc)
             if found:
-                return sr, sb, se
-    # Unreachable for physical parameters: stick preferred.
+                return sr, sb, se, sc
+    # Unreachable for physical parameters (or a contact mode that does not hold): stick
+    # preferred.
     sr, sb = (0 if rest_r else sr0), (0 if rest_b else sb0)
-    return sr, sb, _engine_at(c, x, ce, cb, sr, sb)
+    return sr, sb, _engine_at(c, x, ce, cb, sr, sb, sc), sc
+
+
+def _contact_candidate(k: int) -> int:
+    """Return the k-th contact mode tried for a tyre on the road: roll, slide -, slide +, fly."""
+    if k == 0:
+        return ROLLING
+    if k == 1:
+        return -1
+    if k == 2:
+        return 1
+    return FLIGHT
+
+
+def mode_decided(c: Coefficients, x: State, ce: float, cb: float) -> Mode:
+    """:func:`mode_at` with the contact mode checked: the first consistent one is taken.
+
+    A tyre on the road with zero slip speed rolls if the friction it needs lies within
+    mu_s * Fy, otherwise it slides in the direction the forces drive it, or leaves the road
+    if Fy would be negative; a sliding tyre stays on the road while Fy >= 0. Called at the
+    start of a step whose input changed and after every event.
+    """
+    mode = mode_at(c, x, ce, cb)
+    sc0 = mode[3]
+    if not c.contact or (sc0 == FLIGHT and (x[6] > 0.0 or x[7] > 0.0)):
+        return mode
+    if mode_consistent(c, x, ce, cb, mode):
+        return mode
+    for k in range(4):
+        sc = _contact_candidate(k)
+        if sc == sc0 or (sc0 != ROLLING and sc != FLIGHT):
+            continue  # a sliding tyre can only leave the road
+        m = mode_with(c, x, ce, cb, sc)
+        if mode_consistent(c, x, ce, cb, m):
+            return m
+    return mode  # no consistent mode (degenerate): the state's own
 
 
 def mode_consistent(c: Coefficients, x: State, ce: float, cb: float, mode: Mode) -> bool:
     """Return True if ``mode`` is consistent at ``x``.
 
     Consistent: stuck reactions within their limits, elements slipping from rest
-    accelerating in their slip direction.
+    accelerating in their slip direction, the contact within its conditions.
     """
-    a1, a2, rr, brake, limit, couple = solve(c, x, ce, cb, mode)
-    return guard(c, x, ce, cb, mode, a1, a2, rr, brake, limit, couple) >= 0.0
+    a1, a2, rr, brake, limit, couple, udd, zdd, fy = solve(c, x, ce, cb, mode)
+    return guard(c, x, ce, cb, mode, a1, a2, rr, brake, limit, couple, udd, zdd, fy) >= 0.0
 
 
 def relative_window(c: Coefficients, ce: float, cb: float) -> tuple[float, float]:
@@ -556,10 +745,9 @@ def relative_window(c: Coefficients, ce: float, cb: float) -> tuple[float, float
     The drivetrain's couple is taken at its forward value te+ (:func:`solve`); turning back,
     it would be te-. The pair sticks while the reaction lies in [te+ - te- - Cb, Cb].
     """
-    plus = engine_couple(c, (0.0, 0.0, 0.0, 0.0), ce,
-                         (0, 1, engine_mode(c, (0.0, 0.0, 0.0, 0.0), ce, 0, 1)[0]))
-    minus = engine_couple(c, (0.0, 0.0, 0.0, 0.0), ce,
-                          (0, -1, engine_mode(c, (0.0, 0.0, 0.0, 0.0), ce, 0, -1)[0]))
+    rest = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    plus = engine_couple(c, rest, ce, (0, 1, engine_mode(c, rest, ce, 0, 1)[0], ROLLING))
+    minus = engine_couple(c, rest, ce, (0, -1, engine_mode(c, rest, ce, 0, -1)[0], ROLLING))
     return (transmitted(c, plus, 1) - transmitted(c, minus, -1)) - cb, cb
 
 
@@ -604,16 +792,28 @@ def engine_margin(c: Coefficients, x: State, ce: float, mode: Mode, a1: float, a
 
 
 def guard(c: Coefficients, x: State, ce: float, cb: float, mode: Mode, a1: float, a2: float,
-          rr: float, brake: float, rolling_limit: float, couple: float) -> float:
+          rr: float, brake: float, rolling_limit: float, couple: float, udd: float,
+          zdd: float, fy: float) -> float:
     """Smallest margin of the mode's validity conditions at ``x`` (>= 0: still valid).
 
     Slipping element: its velocity times the slip sign (or, at rest, its acceleration).
     Stuck element: the distance of its reaction to the nearer end of its window. Engine:
-    :func:`engine_margin`.
+    :func:`engine_margin`. Contact: rolling, mu_s * Fy - |Fx| [N]; sliding, the slip speed
+    times its sign and Fy; flight, the clearance (or its rate, or its acceleration, at 0).
     """
-    sr, sb, se = mode
+    sr, sb, se, sc = mode
     margin = math.inf
-    if c.s > 0.0 or (not c.full and cb > 0.0):  # a rolling element
+    if c.contact:
+        if sc == ROLLING:
+            fx, fy = rolling_forces(c, x, a1, a2)
+            margin = c.mu_s * fy - abs(fx)
+        elif sc == FLIGHT:
+            z = x[6]
+            margin = z if z != 0.0 else (x[7] if x[7] != 0.0 else zdd)
+        else:
+            u = x[5]
+            margin = min(sc * (u if u != 0.0 else udd), fy)
+    if (c.s > 0.0 or (not c.full and cb > 0.0)) and sc != FLIGHT:  # a rolling element
         if sr == 0:
             margin = min(margin, rolling_limit - abs(rr))
         else:

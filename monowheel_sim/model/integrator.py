@@ -41,6 +41,8 @@ import numpy as np
 import numpy.typing as npt
 
 from .dynamics import (
+    FLIGHT,
+    ROLLING,
     Coefficients,
     Mode,
     State,
@@ -48,6 +50,7 @@ from .dynamics import (
     engine_side,
     guard,
     mode_at,
+    mode_decided,
     relative_couples,
     solve,
     transmitted,
@@ -105,44 +108,83 @@ Profile = float | Callable[[float], float]
 
 def _rk4(c: Coefficients, x: State, ce: float, cb: float, mode: Mode, h: float) -> State:
     """One classical RK4 step of length h in a fixed mode."""
-    th1, th2, w1, w2 = x
+    if mode[3] != ROLLING:
+        return _rk4_loose(c, x, ce, cb, mode, h)
+    th1, th2, w1, w2 = x[0], x[1], x[2], x[3]
     if mode[2] == FREE:
         # The requested couple acts: the drivetrain's and the brake's couples are the same at
         # every stage.
         te = c.ne * ce if not c.lossy else transmitted(c, ce, engine_side(c, mode, ce))
         sr, bslip, extra, sb = relative_couples(c, ce, cb, mode)
-        a1, b1, _, _, _ = accelerations(c, x, te, sr, bslip, extra, sb)
+        a1, b1, _, _, _, _, _, _ = accelerations(c, x, te, sr, bslip, extra, sb, ROLLING)
         hh = 0.5 * h
-        x2 = (th1 + hh * w1, th2 + hh * w2, w1 + hh * a1, w2 + hh * b1)
-        a2, b2, _, _, _ = accelerations(c, x2, te, sr, bslip, extra, sb)
-        x3 = (th1 + hh * x2[2], th2 + hh * x2[3], w1 + hh * a2, w2 + hh * b2)
-        a3, b3, _, _, _ = accelerations(c, x3, te, sr, bslip, extra, sb)
-        x4 = (th1 + h * x3[2], th2 + h * x3[3], w1 + h * a3, w2 + h * b3)
-        a4, b4, _, _, _ = accelerations(c, x4, te, sr, bslip, extra, sb)
+        x2 = (th1 + hh * w1, th2 + hh * w2, w1 + hh * a1, w2 + hh * b1,
+              x[4], 0.0, 0.0, 0.0)
+        a2, b2, _, _, _, _, _, _ = accelerations(c, x2, te, sr, bslip, extra, sb, ROLLING)
+        x3 = (th1 + hh * x2[2], th2 + hh * x2[3], w1 + hh * a2, w2 + hh * b2,
+              x[4], 0.0, 0.0, 0.0)
+        a3, b3, _, _, _, _, _, _ = accelerations(c, x3, te, sr, bslip, extra, sb, ROLLING)
+        x4 = (th1 + h * x3[2], th2 + h * x3[3], w1 + h * a3, w2 + h * b3,
+              x[4], 0.0, 0.0, 0.0)
+        a4, b4, _, _, _, _, _, _ = accelerations(c, x4, te, sr, bslip, extra, sb, ROLLING)
     else:
-        a1, b1, _, _, _, _ = solve(c, x, ce, cb, mode)
+        a1, b1, _, _, _, _, _, _, _ = solve(c, x, ce, cb, mode)
         hh = 0.5 * h
-        x2 = (th1 + hh * w1, th2 + hh * w2, w1 + hh * a1, w2 + hh * b1)
-        a2, b2, _, _, _, _ = solve(c, x2, ce, cb, mode)
-        x3 = (th1 + hh * x2[2], th2 + hh * x2[3], w1 + hh * a2, w2 + hh * b2)
-        a3, b3, _, _, _, _ = solve(c, x3, ce, cb, mode)
-        x4 = (th1 + h * x3[2], th2 + h * x3[3], w1 + h * a3, w2 + h * b3)
-        a4, b4, _, _, _, _ = solve(c, x4, ce, cb, mode)
+        x2 = (th1 + hh * w1, th2 + hh * w2, w1 + hh * a1, w2 + hh * b1,
+              x[4], 0.0, 0.0, 0.0)
+        a2, b2, _, _, _, _, _, _, _ = solve(c, x2, ce, cb, mode)
+        x3 = (th1 + hh * x2[2], th2 + hh * x2[3], w1 + hh * a2, w2 + hh * b2,
+              x[4], 0.0, 0.0, 0.0)
+        a3, b3, _, _, _, _, _, _, _ = solve(c, x3, ce, cb, mode)
+        x4 = (th1 + h * x3[2], th2 + h * x3[3], w1 + h * a3, w2 + h * b3,
+              x[4], 0.0, 0.0, 0.0)
+        a4, b4, _, _, _, _, _, _, _ = solve(c, x4, ce, cb, mode)
+    h6 = h / 6.0
+    # Rolling: the slip stays what it was, the slip speed and the clearance zero.
+    return (th1 + h6 * (w1 + 2.0 * x2[2] + 2.0 * x3[2] + x4[2]),
+            th2 + h6 * (w2 + 2.0 * x2[3] + 2.0 * x3[3] + x4[3]),
+            w1 + h6 * (a1 + 2.0 * a2 + 2.0 * a3 + a4),
+            w2 + h6 * (b1 + 2.0 * b2 + 2.0 * b3 + b4), x[4], x[5], x[6], x[7])
+
+
+def _rk4_loose(c: Coefficients, x: State, ce: float, cb: float, mode: Mode,
+               h: float) -> State:
+    """One RK4 step of length h in a fixed mode with the tyre sliding or in flight.
+
+    The state's derivative is (theta1', theta2', theta1'', theta2'', slip_speed,
+    slip_speed', clearance_rate, clearance''); while sliding the clearance stays 0.
+    """
+    th1, th2, w1, w2, d, u, z, zd = x
+    a1, b1, _, _, _, _, p1, q1, _ = solve(c, x, ce, cb, mode)
+    hh = 0.5 * h
+    x2 = (th1 + hh * w1, th2 + hh * w2, w1 + hh * a1, w2 + hh * b1, d + hh * u, u + hh * p1,
+          z + hh * zd, zd + hh * q1)
+    a2, b2, _, _, _, _, p2, q2, _ = solve(c, x2, ce, cb, mode)
+    x3 = (th1 + hh * x2[2], th2 + hh * x2[3], w1 + hh * a2, w2 + hh * b2, d + hh * x2[5],
+          u + hh * p2, z + hh * x2[7], zd + hh * q2)
+    a3, b3, _, _, _, _, p3, q3, _ = solve(c, x3, ce, cb, mode)
+    x4 = (th1 + h * x3[2], th2 + h * x3[3], w1 + h * a3, w2 + h * b3, d + h * x3[5],
+          u + h * p3, z + h * x3[7], zd + h * q3)
+    a4, b4, _, _, _, _, p4, q4, _ = solve(c, x4, ce, cb, mode)
     h6 = h / 6.0
     return (th1 + h6 * (w1 + 2.0 * x2[2] + 2.0 * x3[2] + x4[2]),
             th2 + h6 * (w2 + 2.0 * x2[3] + 2.0 * x3[3] + x4[3]),
             w1 + h6 * (a1 + 2.0 * a2 + 2.0 * a3 + a4),
-            w2 + h6 * (b1 + 2.0 * b2 + 2.0 * b3 + b4))
+            w2 + h6 * (b1 + 2.0 * b2 + 2.0 * b3 + b4),
+            d + h6 * (u + 2.0 * x2[5] + 2.0 * x3[5] + x4[5]),
+            u + h6 * (p1 + 2.0 * p2 + 2.0 * p3 + p4),
+            z + h6 * (zd + 2.0 * x2[7] + 2.0 * x3[7] + x4[7]),
+            zd + h6 * (q1 + 2.0 * q2 + 2.0 * q3 + q4))
 
 
 def _margin(c: Coefficients, x: State, ce: float, cb: float, mode: Mode) -> float:
     if (mode[0] != 0 and mode[1] != 0 and mode[2] != HOLD and x[3] != 0.0
-            and x[3] != x[2]):
-        # Only slipping elements away from rest and an engine mode that needs no reaction:
-        # the margins are velocities and distances, no solve needed.
-        return guard(c, x, ce, cb, mode, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-    a1, a2, rr, brake, limit, couple = solve(c, x, ce, cb, mode)
-    return guard(c, x, ce, cb, mode, a1, a2, rr, brake, limit, couple)
+            and x[3] != x[2] and (not c.contact or (mode[3] == FLIGHT and x[6] != 0.0))):
+        # Only slipping elements away from rest, an engine mode that needs no reaction and no
+        # contact condition that needs the forces: the margins are velocities and distances.
+        return guard(c, x, ce, cb, mode, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    a1, a2, rr, brake, limit, couple, udd, zdd, fy = solve(c, x, ce, cb, mode)
+    return guard(c, x, ce, cb, mode, a1, a2, rr, brake, limit, couple, udd, zdd, fy)
 
 
 def _locate(c: Coefficients, x: State, ce: float, cb: float, mode: Mode, g_lo: float,
@@ -178,21 +220,29 @@ def _locate(c: Coefficients, x: State, ce: float, cb: float, mode: Mode, g_lo: f
 
 def _at_limit(c: Coefficients, x: State, side: int) -> State:
     """``x`` with the engine speed put exactly on max_engine_speed, turning ``side``."""
-    th1, th2, w1, w2 = x
+    th1, th2, w1, w2 = x[0], x[1], x[2], x[3]
     if c.full:
-        return th1, th2, w2 - side * (c.wmax / c.ne), w2
-    return th1, th2, w1, side * (c.wmax / c.ne)
+        return th1, th2, w2 - side * (c.wmax / c.ne), w2, x[4], x[5], x[6], x[7]
+    return th1, th2, w1, side * (c.wmax / c.ne), x[4], x[5], x[6], x[7]
 
 
 def _snap(c: Coefficients, x: State, ce: float, mode: Mode) -> State:
     """Put exactly on their stop the velocities that have just crossed it.
 
     Slipping elements whose velocity crossed zero: that velocity is zero. The engine speed,
-    if it crossed max_engine_speed under a drive request: exactly max_engine_speed.
+    if it crossed max_engine_speed under a drive request: exactly max_engine_speed. A sliding
+    tyre whose slip speed crossed zero: zero. A tyre in flight that reached the road: the
+    landing impact (:func:`landing`).
     """
-    th1, th2, w1, w2 = x
-    sr, sb, se = mode
-    stop_r = sr != 0 and sr * w2 < 0.0
+    th1, th2, w1, w2, d, u, z, zd = x
+    sr, sb, se, sc = mode
+    if c.contact and sc != ROLLING:
+        if sc == FLIGHT:
+            if z < 0.0:
+                return landing(c, (th1, th2, w1, w2, d, u, 0.0, zd))
+        elif sc * u < 0.0:
+            u = 0.0
+    stop_r = sr != 0 and sr * w2 < 0.0 and sc != FLIGHT
     stop_b = sb != 0 and sb * (w2 - w1) < 0.0
     if stop_r:
         w2 = 0.0
@@ -205,8 +255,87 @@ def _snap(c: Coefficients, x: State, ce: float, mode: Mode) -> State:
         if side != 0 and ce * side > 0.0:
             w = abs(c.ne * (w2 - w1) if c.full else c.ne * w2)
             if (w < c.wmax) if abs(se) == CUT else (w > c.wmax):
-                return _at_limit(c, (th1, th2, w1, w2), side)
-    return th1, th2, w1, w2
+                return _at_limit(c, (th1, th2, w1, w2, d, u, z, zd), side)
+    return th1, th2, w1, w2, d, u, z, zd
+
+
+def _response(c: Coefficients, sphi: float, cphi: float, b2: float, b3: float,
+              b4: float) -> tuple[float, float, float, float]:
+    """Velocity jumps (theta1', theta2', x', y') for a generalised impulse (0, b2, b3, b4).
+
+    Solves M dv = b with the mass matrix of the free coordinates (theta1, theta2, x, y):
+    [[m11, m12c, -mrho sin(phi), -mrho cos(phi)], [m12c, m22w, 0, 0],
+    [-mrho sin(phi), 0, M, 0], [-mrho cos(phi), 0, 0, M]].
+    """
+    mrho, mass = c.mrho, c.mass
+    a11 = c.m11 - mrho * mrho / mass
+    r1 = mrho * (sphi * b3 + cphi * b4) / mass
+    det = a11 * c.m22w - c.m12c * c.m12c
+    dw1 = (r1 * c.m22w - c.m12c * b2) / det
+    dw2 = (a11 * b2 - c.m12c * r1) / det
+    return dw1, dw2, (b3 + mrho * sphi * dw1) / mass, (b4 + mrho * cphi * dw1) / mass
+
+
+def _kick(x: State, rn: tuple[float, float, float, float],
+          rt: tuple[float, float, float, float], pn: float, pt: float,
+          R: float) -> State:
+    """``x`` after the normal impulse pn and the tangential impulse pt [N s] at the tyre."""
+    dw1 = pn * rn[0] + pt * rt[0]
+    dw2 = pn * rn[1] + pt * rt[1]
+    dx = pn * rn[2] + pt * rt[2]
+    dy = pn * rn[3] + pt * rt[3]
+    return (x[0], x[1], x[2] + dw1, x[3] + dw2, x[4], x[5] + (dx - R * dw2), x[6],
+            x[7] + dy)
+
+
+def landing(c: Coefficients, x: State) -> State:
+    """Return the state after the landing impact of a tyre reaching the road (x[7] < 0).
+
+    Perfectly plastic in the normal direction: the normal impulse Pn >= 0 brings the
+    clearance rate to 0. Tangentially, the impulse Pt that also brings the slip speed to 0 is
+    taken if |Pt| <= mu_s * Pn (the tyre sticks); otherwise the tyre slides through the
+    impact, Pt = -mu_k * sign * Pn with the sign of the slip speed; if the slip speed reaches
+    zero during the impact, the rest of the impulse sticks (or slides the other way if that
+    needs more than mu_s). The brake, the drivetrain's friction and rolling resistance are
+    finite couples and carry no impulse. Returns the state after the impact, clearance 0.
+    """
+    phi = c.alpha + x[0]
+    sphi = math.sin(phi)
+    cphi = math.cos(phi)
+    R = c.R
+    rn = _response(c, sphi, cphi, 0.0, 0.0, 1.0)
+    rt = _response(c, sphi, cphi, -R, 1.0, 0.0)
+    gnn, gtn = rn[3], rn[2] - R * rn[1]  # normal and slip velocity per unit Pn
+    gnt, gtt = rt[3], rt[2] - R * rt[1]  # per unit Pt
+    det = gnn * gtt - gnt * gtn
+    vn, vt = x[7], x[5]
+    # Stick: gnn Pn + gnt Pt = -vn, gtn Pn + gtt Pt = -vt.
+    pn = (-vn * gtt + gnt * vt) / det
+    pt = (-vt * gnn + gtn * vn) / det
+    if pn >= 0.0 and abs(pt) <= c.mu_s * pn:
+        y = _kick(x, rn, rt, pn, pt, R)
+        return y[0], y[1], y[2], y[3], y[4], 0.0, 0.0, 0.0
+    sign = (1.0 if vt > 0.0 else -1.0) if vt != 0.0 else (-1.0 if pt > 0.0 else 1.0)
+    k = c.mu_k * sign
+    pn = -vn / (gnn - k * gnt)
+    after = vt + (gtn - k * gtt) * pn
+    if vt != 0.0 and after * sign < 0.0:
+        # The slip stops during the impact: first the impulse that stops it...
+        p1 = -vt / (gtn - k * gtt)
+        y = _kick(x, rn, rt, p1, -k * p1, R)
+        vn = y[7]
+        # ... then the rest, sticking if it can.
+        pn = -vn * gtt / det
+        pt = gtn * vn / det
+        if pn >= 0.0 and abs(pt) <= c.mu_s * pn:
+            y = _kick(y, rn, rt, pn, pt, R)
+            return y[0], y[1], y[2], y[3], y[4], 0.0, 0.0, 0.0
+        k = -k
+        pn = -vn / (gnn - k * gnt)
+        y = _kick(y, rn, rt, pn, -k * pn, R)
+        return y[0], y[1], y[2], y[3], y[4], y[5], 0.0, 0.0
+    y = _kick(x, rn, rt, pn, -k * pn, R)
+    return y[0], y[1], y[2], y[3], y[4], y[5], 0.0, 0.0
 
 
 def _check_dt(dt: float) -> None:
@@ -228,30 +357,39 @@ def step(model: Vehicle, state: Sequence[float], engine_torque: float,
     x = model.check_state(state)
     ce, cb = model.check_inputs(engine_torque, brake_torque)
     _check_dt(dt)
-    return advance_vehicle(model.c, x, ce, cb, float(dt))
+    return advance_vehicle(model.c, x, ce, cb, float(dt), True)
 
 
-def advance(model: Vehicle, x: State, ce: float, cb: float, dt: float) -> State:
+def advance(model: Vehicle, x: State, ce: float, cb: float, dt: float,
+            decide: bool = True) -> State:
     """:func:`step` without the input checks, for callers that have validated the inputs.
 
-    ``x`` must be a tuple of 4 finite floats, ``ce`` and ``cb >= 0`` finite floats and
-    ``dt > 0`` (the sim node's stepper, which validates every command once on arrival, runs a
-    thousand of these per sim second).
+    ``x`` must be a tuple of 8 finite floats (:meth:`Vehicle.check_state`), ``ce`` and
+    ``cb >= 0`` finite floats and ``dt > 0`` (the sim node's stepper, which validates every
+    command once on arrival, runs a thousand of these per sim second). ``decide`` false: the
+    step before ended at ``x`` with the same couples (:func:`advance_vehicle`).
     """
-    return advance_vehicle(model.c, x, ce, cb, dt)
+    return advance_vehicle(model.c, x, ce, cb, dt, decide)
 
 
-def advance_vehicle(c: Coefficients, x: State, ce: float, cb: float, dt: float) -> State:
+def advance_vehicle(c: Coefficients, x: State, ce: float, cb: float, dt: float,
+                    decide: bool) -> State:
     """:func:`advance` for the coefficients ``c`` of a model (``model.c`` or ``model.free``).
 
     The one implementation of the step, run by CPython for the scalar model and compiled by
-    numba for the batch integrator.
+    numba for the batch integrator. ``decide``: check the contact mode at the start
+    (:func:`~.dynamics.mode_decided`); needed at the first step and whenever the couples
+    changed, since the step before checked it at its end for its own couples only.
     """
     if c.limited and cb > c.bmax:
         cb = c.bmax  # brake_limit, inlined
+    if c.contact and x[6] <= 0.0 and x[7] < 0.0:
+        x = landing(c, (x[0], x[1], x[2], x[3], x[4], x[5], 0.0, x[7]))
+        decide = True
     left = dt
     for _ in range(MAX_EVENTS_PER_STEP):
-        mode = mode_at(c, x, ce, cb)
+        mode = mode_decided(c, x, ce, cb) if decide else mode_at(c, x, ce, cb)
+        decide = True  # after an event, every mode is decided again
         x_end = _rk4(c, x, ce, cb, mode, left)
         if mode[2] == HOLD and c.full:
             # Held: the relative rotation is constant; remove the rounding of the sum.
@@ -267,14 +405,14 @@ def advance_vehicle(c: Coefficients, x: State, ce: float, cb: float, dt: float) 
         left -= h
         if left <= 1e-15 * dt:
             return x
-    return _rk4(c, x, ce, cb, mode_at(c, x, ce, cb), left)
+    return _rk4(c, x, ce, cb, mode_decided(c, x, ce, cb), left)
 
 
 @dataclass(frozen=True)
 class SimulationResult:
     """Sampled trajectory of :func:`simulate`.
 
-    ``time`` (n+1,) in s, ``state`` (n+1, 4) in the model's state order, and the couples
+    ``time`` (n+1,) in s, ``state`` (n+1, 8) in the model's state order, and the couples
     requested over each step, ``engine_torque`` and ``brake_torque`` (n+1,) in N m (the last
     sample repeats the final step's value). The limits act on them inside the step: the couples
     applied at a state are :meth:`MonowheelModel.applied_couples` (or ``evaluate``) of the state
@@ -346,9 +484,10 @@ def trajectory(model: Vehicle, duration: float, *, dt: float = 1e-3,
     ce = cb = 0.0
     for k in range(n):
         t = k * dt
+        before = (ce, cb)
         ce, cb = couples(t)
         yield Sample(k, t, x, ce, cb)
-        x = advance_vehicle(c, x, ce, cb, dt)
+        x = advance_vehicle(c, x, ce, cb, dt, k == 0 or (ce, cb) != before)
     if n == 0:
         ce, cb = couples(0.0)
     yield Sample(n, n * dt, x, ce, cb)
@@ -368,7 +507,7 @@ def simulate(model: Vehicle, duration: float, *, dt: float = 1e-3,
     """
     n = _steps(duration, dt)
     time = np.empty(n + 1)
-    states = np.empty((n + 1, 4))
+    states = np.empty((n + 1, 8))
     ces = np.empty(n + 1)
     cbs = np.empty(n + 1)
     for s in trajectory(model, duration, dt=dt, engine_torque=engine_torque,

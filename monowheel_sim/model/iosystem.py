@@ -26,7 +26,9 @@ For linearisation and control design with the Python Control Systems Library
     lin = control.linearize(sys, [c.theta1, 0.0, 0.0, 5.0 / p.wheel_radius],
                             [c.engine_torque, 0.0])
 
-* state x = (theta1, theta2, theta1_dot, theta2_dot) [rad, rad/s], the model's state;
+* state x = (theta1, theta2, theta1_dot, theta2_dot) [rad, rad/s], the model's state with the
+  tyre rolling (the model is built with ``ideal_rolling``: the rolling equations, whatever
+  the friction; :func:`~monowheel_sim.model.simulate` follows slip and lift-off);
 * input u = (Ce, Cb) [N m], the requested engine couple and brake couple (>= 0), which pass
   the vehicle's limits at the state as in the integrator (``apply_limits``);
 * output y = (speed, frame_angle, engine_speed): R * theta2_dot [m/s], the frame's angle from
@@ -108,7 +110,8 @@ def nonlinear_system(vehicle: MonowheelParams | MonowheelModel, variant: Variant
                      apply_limits: bool = True, name: str = 'monowheel') -> Any:
     """Return a ``control.NonlinearIOSystem`` of the vehicle (needs python-control).
 
-    ``vehicle`` is the parameters (with ``variant``) or a model. The system's ``params`` hold
+    ``vehicle`` is the parameters (with ``variant``) or a model (its parameters and variant),
+    its tyre rolling (``ideal_rolling``). The system's ``params`` hold
     the model (``'model'``) and ``apply_limits``; python-control passes them to
     :func:`update` and :func:`output`.
     """
@@ -118,7 +121,10 @@ def nonlinear_system(vehicle: MonowheelParams | MonowheelModel, variant: Variant
         msg = ('python-control is not installed: pip install "monowheel_sim[control]" '
                '(or pip install control)')
         raise ImportError(msg) from exc
-    model = vehicle if isinstance(vehicle, MonowheelModel) else MonowheelModel(vehicle, variant)
+    if isinstance(vehicle, MonowheelModel):
+        variant, vehicle = vehicle.variant, vehicle.params
+    # The system's states are the rolling tyre's four: its tyre rolls whatever the forces.
+    model = MonowheelModel(vehicle, variant, ideal_rolling=True)
     return control.nlsys(update, output, states=list(STATES), inputs=list(INPUTS),
                          outputs=list(OUTPUTS), name=name,
                          params={'model': model, 'apply_limits': apply_limits})

@@ -28,6 +28,9 @@ import math
 
 from . import integrator
 from .dynamics import (
+    CONTACT_NAMES,
+    FLIGHT,
+    ROLLING,
     VARIANTS,
     Coefficients,
     Mode,
@@ -38,6 +41,8 @@ from .dynamics import (
     engine_speed,
     mode_at,
     mode_consistent,
+    mode_decided,
+    rolling_forces,
     solve,
     transmitted,
 )
@@ -73,7 +78,12 @@ class Evaluation:
     ``'braking power'`` or ``'speed'`` (the rev limiter).
 
     The powers are those of each agent on the system, in W (dissipation is negative):
-    ``engine_power`` = Ce * engine_speed, ``drivetrain_power`` the drivetrain's loss.
+    ``engine_power`` = Ce * engine_speed, ``drivetrain_power`` the drivetrain's loss,
+    ``friction_power`` = Fx * slip_speed the sliding tyre's (-mu_k * Fy * |slip_speed|).
+
+    ``contact`` is the tyre's contact mode, ``'rolling'``, ``'sliding'`` or ``'flight'``;
+    ``slip_acceleration`` and ``clearance_acceleration`` [m/s^2] the rates of the slip speed
+    and the clearance rate (0 while rolling). In flight ``fx`` and ``fy`` are 0.
     """
 
     theta1_ddot: float
@@ -94,12 +104,17 @@ class Evaluation:
     engine_speed: float
     drive_couple: float
     engine_limit: str
+    contact: str
+    slip_acceleration: float
+    clearance_acceleration: float
+    friction_power: float
 
     @property
     def total_power(self) -> float:
         """Sum of all powers: the rate of change of :meth:`MonowheelModel.energy` [W]."""
         return (self.engine_power + self.drivetrain_power + self.brake_power
-                + self.damping_power + self.rolling_power + self.drag_power)
+                + self.damping_power + self.rolling_power + self.drag_power
+                + self.friction_power)
 
 
 class MonowheelModel:
@@ -110,14 +125,22 @@ class MonowheelModel:
     coefficients with the vehicle's limits, ``free`` the same without any (``limited`` false).
     """
 
-    def __init__(self, params: MonowheelParams | None = None, variant: Variant = 'full') -> None:
-        """Create the model; ``variant`` is ``"full"`` (default), ``"paper"`` or ``"printed"``."""
+    def __init__(self, params: MonowheelParams | None = None, variant: Variant = 'full', *,
+                 ideal_rolling: bool = False) -> None:
+        """Create the model; ``variant`` is ``"full"`` (default), ``"paper"`` or ``"printed"``.
+
+        The full variant's tyre is a unilateral contact with Coulomb friction (it rolls,
+        slides or lifts off); ``ideal_rolling`` keeps it rolling whatever the forces, as the
+        paper's variants always do (the classical model, to compare with).
+        """
         if variant not in VARIANTS:
             msg = f'variant: must be one of {", ".join(VARIANTS)}, got {variant!r}'
             raise ValueError(msg)
         p = params if params is not None else MonowheelParams()
         self.params = p
         self.variant: Variant = variant
+        self.ideal_rolling = ideal_rolling or variant != 'full'
+        """Whether the tyre always rolls (``ideal_rolling``, or a paper variant)."""
         full = variant == 'full'
         R, M1, M2 = p.wheel_radius, p.body_mass, p.wheel_mass
         rho1, g = p.body_cog_distance, p.gravity
@@ -130,6 +153,7 @@ class MonowheelModel:
             m11 = M1 * rho1**2 + p.body_inertia + J3 * (1 - n3) ** 2 + Je * (1 - ne) ** 2
             m12c = J3 * n3 * (1 - n3) + Je * ne * (1 - ne)
             m22 = (M1 + M2) * R**2 + p.wheel_inertia + J3 * n3**2 + Je * ne**2
+            m22w = p.wheel_inertia + J3 * n3**2 + Je * ne**2  # without the translation
             mrho = M1 * rho1  # first moment of the moving-CoG mass about O
             mass = M1 + M2
             damping = p.bearing_damping
@@ -142,22 +166,29 @@ class MonowheelModel:
             m11 = mass * rho**2 + p.body_inertia
             m12c = 0.0
             m22 = mass * R**2 + p.wheel_inertia + J3 * n3**2 + Je * ne**2
+            m22w = m22 - mass * R**2  # unused: the paper's tyre always rolls
             mrho = mass * rho  # = M1 * rho1
             damping = 0.0
             eta = 1.0
             drag_arm = 0.0
         e = p.envelope
+        grade = p.road_grade
+        gsin, gcos = math.sin(grade), math.cos(grade)
         #: The coefficients of the equations with the vehicle's limits (see :class:`Coefficients`).
         self.c = Coefficients(
             full, variant == 'printed', p.body_cog_angle, R, ne, s, kS, m11, m12c, m22, mrho,
             mass, damping,
             mrho * R,  # m12s: m12 = m12c - m12s * sin(phi)
             mrho * g,  # gravity_moment: f1 gravity term; V = mrho * g * (1 - sin(phi)) >= 0
-            mass * g,  # weight
+            mass * g * gcos,  # weight: its normal component
             2.0 * mrho * R if variant == 'printed' else 0.0,  # spurious: eq. (20) as printed
             drag_arm, eta < 1.0, eta, 1.0 / eta,
             full and (eta < 1.0 or e.bzero != e.dzero),  # jump (see relative_on)
-            *e)
+            *e,
+            full and not ideal_rolling,  # contact: unilateral, with Coulomb friction
+            p.friction_coefficient, p.kinetic_friction_coefficient,
+            m22w,
+            grade != 0.0, gsin, gcos, mass * g * gsin)
         #: The same without any limit (the couples act as requested).
         self.free = self.c._replace(limited=False)
 
@@ -177,7 +208,7 @@ class MonowheelModel:
         x = self.check_state(state)
         ce, cb = self.check_inputs(engine_torque, brake_torque)
         cb = brake_limit(c, cb)
-        return x, ce, cb, mode_at(c, x, ce, cb)
+        return x, ce, cb, mode_decided(c, x, ce, cb)
 
     def accelerations(self, state: Sequence[float], engine_torque: float,
                       brake_torque: float = 0.0, *,
@@ -190,7 +221,7 @@ class MonowheelModel:
         """
         c = self.c if apply_limits else self.free
         x, ce, cb, mode = self._at(c, state, engine_torque, brake_torque)
-        a1, a2, _, _, _, _ = solve(c, x, ce, cb, mode)
+        a1, a2 = solve(c, x, ce, cb, mode)[:2]
         return a1, a2
 
     def contact_forces(self, state: Sequence[float], engine_torque: float,
@@ -218,9 +249,9 @@ class MonowheelModel:
         """
         c = self.c if apply_limits else self.free
         x, ce, cb, mode = self._at(c, state, engine_torque, brake_torque)
-        a1, a2, rr, brake, _, couple = solve(c, x, ce, cb, mode)
+        a1, a2, rr, brake, _, couple, udd, zdd, fy = solve(c, x, ce, cb, mode)
         w1, w2 = x[2], x[3]
-        fx, fy = self._contact(x, a1, a2)
+        fx, fy = self._contact(x, mode[3], a1, a2, fy)
         omega = engine_speed(c, x)
         side = engine_side(c, mode, couple)
         drive = transmitted(c, couple, side)
@@ -242,13 +273,14 @@ class MonowheelModel:
             rr -= brake_share
             rolling_power = -rr * w2
             brake = brake_share
-        v = c.R * w2
+        v = c.R * w2 + x[5]  # the wheel centre's velocity along the road
         # Drag: the force -kS v|v| at height h does work on the wheel centre and, through its
         # moment about the axle, on the frame's rotation.
         drag_power = -c.drag * abs(v) ** 3 - c.drag * v * abs(v) * c.drag_arm * w1
         return Evaluation(a1, a2, fx, fy, rr, brake, mode, engine_power, brake_power,
                           damping_power, rolling_power, drag_power, drivetrain_power, couple,
-                          cb, omega, drive, _limit_name(mode[2], side))
+                          cb, omega, drive, _limit_name(mode[2], side),
+                          CONTACT_NAMES[mode[3]], udd, zdd, fx * x[5])
 
     def step(self, state: Sequence[float], engine_torque: float, brake_torque: float,
              dt: float) -> State:
@@ -261,16 +293,35 @@ class MonowheelModel:
     def energy(self, state: Sequence[float]) -> float:
         """Kinetic plus potential energy [J]; potential is zero with the CoG at its lowest.
 
-        (The ``printed`` equations conserve no energy; this is the paper's T + V for them.)
+        On a grade the potential also holds M g (x sin(grade) + clearance cos(grade)), x the
+        wheel centre's position along the road. (The ``printed`` equations conserve no energy;
+        this is the paper's T + V for them.)
         """
-        th1, _, w1, w2 = self.check_state(state)
-        phi = self.c.alpha + th1
-        m12 = self.c.m12c - self.c.m12s * math.sin(phi)
-        kinetic = 0.5 * (self.c.m11 * w1 * w1 + 2.0 * m12 * w1 * w2 + self.c.m22 * w2 * w2)
-        return kinetic + self.c.gravity_moment * (1.0 - math.sin(phi))
+        x = self.check_state(state)
+        c = self.c
+        th1, th2, w1, w2, slip, u, z, zd = x
+        phi = c.alpha + th1
+        if u == 0.0 and zd == 0.0:
+            m12 = c.m12c - c.m12s * math.sin(phi)
+            kinetic = 0.5 * (c.m11 * w1 * w1 + 2.0 * m12 * w1 * w2 + c.m22 * w2 * w2)
+        else:
+            # The free coordinates: x' = R theta2' + slip_speed, y' = clearance_rate.
+            xd = c.R * w2 + u
+            kinetic = (0.5 * c.mass * (xd * xd + zd * zd)
+                       - c.mrho * w1 * (math.sin(phi) * xd + math.cos(phi) * zd)
+                       + 0.5 * c.m11 * w1 * w1 + c.m12c * w1 * w2 + 0.5 * c.m22w * w2 * w2)
+        grade = self.params.road_grade
+        potential = c.gravity_moment * (1.0 - math.sin(phi - grade))
+        if grade != 0.0 or z != 0.0:
+            along = c.R * th2 + slip
+            potential += c.mass * self.params.gravity * (along * c.gsin + z * c.gcos)
+        return kinetic + potential
 
     def normal_force(self, state: Sequence[float], theta1_ddot: float) -> float:
-        """Return the normal force Fy [N] for a frame acceleration (vertical momentum balance)."""
+        """Return the normal force Fy [N] of a rolling tyre for a frame acceleration [rad/s^2].
+
+        The momentum balance normal to the road.
+        """
         phi = self.c.alpha + state[0]
         w1 = state[2]
         c = self.c
@@ -278,21 +329,38 @@ class MonowheelModel:
 
     # ------------------------------------------------------------------ validation
 
-    @staticmethod
-    def check_state(state: Sequence[float]) -> State:
-        """Return the state as a tuple of 4 floats or raise :class:`InputError`."""
+    def check_state(self, state: Sequence[float]) -> State:
+        """Return the state as a tuple of 8 floats or raise :class:`InputError`.
+
+        ``state`` is the 8 values of :data:`~.dynamics.State`, or 4 (theta1, theta2,
+        theta1_dot, theta2_dot) for a tyre rolling on the road: slip 0, wheel centre at
+        x = R * theta2. The clearance must be >= 0; the paper variants' tyre always rolls.
+        """
         try:
-            a, b, c, d = state
-            th1, th2, w1, w2 = float(a), float(b), float(c), float(d)
+            values = tuple(float(v) for v in state)
         except (TypeError, ValueError) as exc:
-            msg = (f'state: must be 4 numbers (theta1, theta2, theta1_dot, theta2_dot), '
-                   f'got {state!r}')
+            msg = (f'state: must be 4 numbers (theta1, theta2, theta1_dot, theta2_dot) or 8 '
+                   f'(and slip, slip_speed, clearance, clearance_rate), got {state!r}')
             raise InputError(msg) from exc
-        if not (math.isfinite(th1) and math.isfinite(th2)
-                and math.isfinite(w1) and math.isfinite(w2)):
-            msg = f'state: must be finite, got {(th1, th2, w1, w2)!r}'
+        if len(values) == 4:
+            values = (*values, 0.0, 0.0, 0.0, 0.0)
+        if len(values) != 8:
+            msg = (f'state: must be 4 numbers (theta1, theta2, theta1_dot, theta2_dot) or 8 '
+                   f'(and slip, slip_speed, clearance, clearance_rate), got {state!r}')
             raise InputError(msg)
-        return th1, th2, w1, w2
+        if not all(math.isfinite(v) for v in values):
+            msg = f'state: must be finite, got {values!r}'
+            raise InputError(msg)
+        th1, th2, w1, w2, slip, u, z, zd = values
+        if z < 0.0:
+            msg = f'state: the clearance must be >= 0 m (the tyre above the road), got {z!r}'
+            raise InputError(msg)
+        if not self.c.contact and (u != 0.0 or z != 0.0 or zd != 0.0):
+            msg = (f'state: this model\'s tyre always rolls (variant {self.variant}, or '
+                   f'ideal_rolling): slip_speed, clearance and clearance_rate must be 0, got '
+                   f'{(u, z, zd)!r}')
+            raise InputError(msg)
+        return th1, th2, w1, w2, slip, u, z, zd
 
     @staticmethod
     def check_inputs(engine_torque: float, brake_torque: float) -> tuple[float, float]:
@@ -316,8 +384,8 @@ class MonowheelModel:
 
     # ------------------------------------------------------------------ the equations
 
-    def solve(self, x: State, ce: float, cb: float,
-              mode: Mode) -> tuple[float, float, float, float, float, float]:
+    def solve(self, x: State, ce: float, cb: float, mode: Mode) -> tuple[
+            float, float, float, float, float, float, float, float, float]:
         """Accelerations and couples in a given mode (no validation; see :func:`solve`)."""
         return solve(self.c, x, ce, cb, mode)
 
@@ -329,18 +397,14 @@ class MonowheelModel:
         """Return True if ``mode`` is consistent at ``x`` (see :func:`mode_consistent`)."""
         return mode_consistent(self.c, x, ce, cb, mode)
 
-    def _contact(self, x: State, a1: float, a2: float) -> tuple[float, float]:
-        """Contact forces from the momentum of the whole system (moving-CoG mass mrho)."""
-        th1, _, w1, w2 = x
-        phi = self.c.alpha + th1
-        sphi, cphi = math.sin(phi), math.cos(phi)
-        v = self.c.R * w2
-        # Horizontal: Fx - drag = M2 * xO'' + M1 * xG1''  (xO = R theta2, O at constant height).
-        fx = (self.c.mass * self.c.R * a2 - self.c.mrho * (sphi * a1 + cphi * w1 * w1)
-              + self.c.drag * v * abs(v))
-        # Vertical: Fy - (M1 + M2) g = M1 * yG1''.
-        fy = self.c.weight + self.c.mrho * (sphi * w1 * w1 - cphi * a1)
-        return fx, fy
+    def _contact(self, x: State, sc: int, a1: float, a2: float,
+                 fy: float) -> tuple[float, float]:
+        """Contact forces (Fx, Fy) [N] in contact mode ``sc``, Fy as the solver gives it."""
+        if sc == ROLLING:
+            return rolling_forces(self.c, x, a1, a2)
+        if sc == FLIGHT:
+            return 0.0, 0.0
+        return -self.c.mu_k * sc * fy, fy
 
 
 def _limit_name(se: int, side: int) -> str:

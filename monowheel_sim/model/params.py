@@ -189,8 +189,17 @@ class MonowheelParams:
         0.5, 'N m s/rad', 'c', 'viscous damping of the frame-to-wheel rollers',
         'nonnegative', 1e4, 'estimate')
     friction_coefficient: float = _p(
-        0.9, '1', 'mu', 'tyre-road friction coefficient (for the no-slip check only)',
-        'positive', 5.0, 'estimate')
+        0.9, '1', 'mu_s', 'static tyre-road friction coefficient: the tyre rolls without slip '
+        'while |Fx| <= mu_s * Fy (dry asphalt, peak: Wong, Theory of Ground Vehicles, '
+        'table 1.3)', 'positive', 5.0, 'published')
+    kinetic_friction_coefficient: float = _p(
+        0.75, '1', 'mu_k', 'kinetic (sliding) tyre-road friction coefficient, 0 < mu_k <= mu_s: '
+        'a sliding tyre gets Fx = -mu_k * Fy * sign(slip_speed) (dry asphalt, sliding: Wong, '
+        'table 1.3)', 'positive', 5.0, 'published')
+    road_grade: float = _p(
+        0.0, 'rad', 'gamma', 'grade of the road under the vehicle, positive when it rises '
+        'forward (+x); x is measured along the road, theta1 from its normal', 'range', 1.0,
+        'standard', low=-1.0)
     gravity: float = _p(
         9.81, 'm/s^2', 'g', 'gravitational acceleration',
         'positive', 100.0, 'standard')
@@ -261,6 +270,11 @@ class MonowheelParams:
             msg = (f'body_cog_distance: must be < rim_drive_radius ({self.rim_drive_radius!r} '
                    f'm): the inner body lies inside the rim and its gear, got '
                    f'{self.body_cog_distance!r}')
+            raise ParameterError(msg)
+        if not self.kinetic_friction_coefficient <= self.friction_coefficient:
+            msg = (f'kinetic_friction_coefficient: must be <= friction_coefficient '
+                   f'({self.friction_coefficient!r}, the static one), got '
+                   f'{self.kinetic_friction_coefficient!r}')
             raise ParameterError(msg)
         for k in range(2, CURVE_POINTS + 1):
             before = getattr(self, f'engine_curve_speed_{k - 1}')

@@ -220,7 +220,7 @@ class StateMessages:
         drive_joint is the wheel relative to the frame: position theta2 - theta1, its rate,
         and as effort the drivetrain's couple on the wheel (after its losses).
         """
-        th1, th2, w1, w2 = sample.state
+        th1, th2, w1, w2 = sample.state[:4]
         self._set_sample_stamp(sample.stamp_ns)
         position, velocity, effort = self._position, self._velocity, self._effort
         position[0], position[1], position[2] = th1, th2, th2 - th1

@@ -113,9 +113,9 @@ def keep_wheel_centre(state: State, old_radius: float, new_radius: float) -> Sta
     ``x = R * theta2`` and change its speed ``R * theta2_dot`` in one step. The frame keeps
     its angle and rate; the energy changes, as with any change of the vehicle.
     """
-    th1, th2, w1, w2 = state
+    th1, th2, w1, w2, slip, u, z, zd = state
     ratio = old_radius / new_radius
-    return (th1, th2 * ratio, w1, w2 * ratio)
+    return (th1, th2 * ratio, w1, w2 * ratio, slip, u, z, zd)
 
 
 def checked_vehicle(values: Mapping[str, Any], opts: SimOptions) -> MonowheelModel:

@@ -84,7 +84,7 @@ def write_csv(out: TextIO, model: MonowheelModel, samples: Iterable[Sample],
     previous_t = 0.0
     peak_frame = peak_slip = top_speed = 0.0
     pending: list[str] | None = None
-    final: State = (0.0, 0.0, 0.0, 0.0)
+    final: State = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     for s in samples:
         final = s.state
         x, ce, cb = s.state, s.engine_torque, s.brake_torque

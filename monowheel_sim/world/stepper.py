@@ -81,7 +81,8 @@ class Command:
 
 def _state(row: Any) -> State:
     """Return a row of CompiledVehicle's states as a state tuple of Python floats."""
-    return (float(row[0]), float(row[1]), float(row[2]), float(row[3]))
+    return (float(row[0]), float(row[1]), float(row[2]), float(row[3]), float(row[4]),
+            float(row[5]), float(row[6]), float(row[7]))
 
 
 class Stepper:
