@@ -113,7 +113,9 @@ def compare(tree: Path, rounds: int) -> None:
     for _ in range(rounds):
         for case, x, ce in cases:
             for name, (model, step) in scalar.items():
-                t = _per_call(lambda m=model, f=step, x=x, ce=ce: f(m, x, ce, 0.0, 1e-3), 5000)
+                # The older tree's state is 4 values, today's 8 (a rolling tyre's 4 padded).
+                xs = x if name == 'before' else model.check_state(x)
+                t = _per_call(lambda m=model, f=step, x=xs, ce=ce: f(m, x, ce, 0.0, 1e-3), 5000)
                 best[(case, name)] = min(best.get((case, name), math.inf), t)
         for name, (batch, run) in batches.items():
             x0 = np.tile([0.0, 0.0, 0.0, 3.0], (batch.n, 1))
@@ -132,6 +134,31 @@ def compare(tree: Path, rounds: int) -> None:
         f'({ref / best[("batch", name)]:.2f}x)' for name in batches))
     print(f'(best of {rounds} rounds, each case in turn; x: cost relative to before for the '
           'scalar step, throughput relative to before for the batch)')
+    _sliding(grid, rounds)
+
+
+#: A skid on ice: mu_s 0.1, mu_k 0.05; locked-brake from 20 m/s, the tyre slides throughout.
+ICE = {'friction_coefficient': 0.1, 'kinetic_friction_coefficient': 0.05}
+
+
+def _sliding(grid: dict[str, np.ndarray], rounds: int) -> None:
+    """Scalar step and batch throughput with the tyre sliding (no older tree to compare)."""
+    ice = dataclasses.replace(MonowheelParams(), **ICE)
+    model = MonowheelModel(ice)
+    x = model.check_state((0.0, 0.0, 0.0, 0.0, 0.0, 10.0, 0.0, 0.0))
+    scalar = min(_per_call(lambda: advance(model, x, 0.0, 600.0, 1e-3), 5000)
+                 for _ in range(rounds))
+    batch = BatchModel.sweep(ice, **grid)
+    x0 = np.tile([0.0, 0.0, 0.0, 20.0 / ice.wheel_radius], (batch.n, 1))
+    simulate_batch(batch, 1e-3)
+    t = min(_best(lambda: simulate_batch(batch, 2.0, brake_torque=600.0, initial_state=x0,
+                                         every=2000), 1) for _ in range(rounds))
+    run = simulate_batch(batch, 2.0, brake_torque=600.0, initial_state=x0, every=2000)
+    share = float(np.mean(np.abs(run.state[-1, :, 5]) > 0.0))
+    print(f'scalar advance, sliding (brake locked on ice): {scalar * 1e6:.2f} us')
+    print(f'batch, {batch.n} vehicles sliding (600 N m brake from 20 m/s on ice, '
+          f'{share:.0%} still sliding at 2 s), all threads: {batch.n * 2000 / t:.3g} '
+          'vehicle-steps/s')
 
 
 def main() -> int:
@@ -165,7 +192,8 @@ def main() -> int:
     for name, x, ce in (('moving (3 m/s)', (0.1, 0.0, 0.5, 4.0), 2.0),
                         ('at rest, wheel stuck', (0.0, 0.0, 0.0, 0.0), 0.05)):
         checked = _per_call(lambda x=x, ce=ce: model.step(x, ce, 0.0, 1e-3), args.steps)
-        raw = _per_call(lambda x=x, ce=ce: advance(model, x, ce, 0.0, 1e-3), args.steps)
+        xs = model.check_state(x)
+        raw = _per_call(lambda x=xs, ce=ce: advance(model, x, ce, 0.0, 1e-3), args.steps)
         print(f'scalar step, {name}: {checked * 1e6:.2f} us (step), {raw * 1e6:.2f} us '
               '(advance, inputs not re-checked)')
     batch = BatchModel.sweep(base, body_cog_distance=np.linspace(0.1, 0.5, 4),

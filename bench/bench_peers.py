@@ -177,9 +177,14 @@ class Trajectory:
 
     @classmethod
     def from_states(cls, time_s: Array, states: Array, radius: float) -> Trajectory:
-        """From states (m, 4) in the model's order (theta1, theta2, theta1_dot, theta2_dot)."""
-        return cls(time_s, states[:, 0].copy(), radius * states[:, 3],
-                   radius * states[:, 1], radius * states[:, 1])
+        """From states (m, 4) or (m, 8) in the model's order: the centre at R theta2 + slip.
+
+        The order is (theta1, theta2, theta1_dot, theta2_dot[, slip, slip_speed, ...]).
+        """
+        slip = states[:, 4] if states.shape[1] > 4 else 0.0
+        slip_speed = states[:, 5] if states.shape[1] > 4 else 0.0
+        return cls(time_s, states[:, 0].copy(), radius * states[:, 3] + slip_speed,
+                   radius * states[:, 1] + slip, radius * states[:, 1])
 
     def at(self, index: npt.NDArray[np.intp]) -> Trajectory:
         """Return the samples at ``index``."""
@@ -289,14 +294,13 @@ def fine_rk4(model: MonowheelModel, man: Manoeuvre, x0: Sequence[float]) -> Traj
     per = round(DT / FINE_DT)
     n = round(man.duration / DT)
     out = np.empty((n + 1, 4))
-    a, b, c, d = (float(v) for v in x0)
-    x = (a, b, c, d)
-    out[0] = x
+    x = model.check_state(x0)  # 8 values: the tyre rolls on the road
+    out[0] = x[:4]
     ce_of = man.engine_torque
     for k in range(n):
         for j in range(per):
             x = advance(model, x, ce_of((k * per + j) * FINE_DT), 0.0, FINE_DT)
-        out[k + 1] = x
+        out[k + 1] = x[:4]
     return Trajectory.from_states(np.arange(n + 1) * DT, out, model.params.wheel_radius)
 
 
@@ -320,8 +324,7 @@ def run_scalar(model: MonowheelModel, man: Manoeuvre, x0: Sequence[float], repea
     costs = []
     same = 0.0
     for _ in range(repeats):
-        a, b, c, d = (float(v) for v in x0)
-        x = (a, b, c, d)
+        x = model.check_state(x0)
         t0 = time.perf_counter()
         for ce in ces:
             x = advance(model, x, ce, 0.0, DT)

@@ -21,7 +21,7 @@
     # vehicles: ['/mw2=vehicle_b.yaml']  # [-] more vehicles in this world, each NAMESPACE=FILE (a vehicle file read as NAMESPACE/sim_node reads it); stepped with this node's own vehicle, at its physics rate; set at run time to add (spawn) or remove (kill) vehicles (list of non-empty strings; default: none)
     # The vehicle's own options (monowheel_sim/config/vehicle.py).
     variant:            "full"               # [-] model variant: full (the complete model), paper (the Lagrangian of the paper's energies, eqs. 14 and 17) or printed (eqs. 20 and 21 as printed, errors included) (full or paper or printed, read-only)
-    publish_rate_hz:    100.0                # [Hz] state topics per second of sim time (joint_states, odom, wheel_pose, contact_wrench); rounded to whole physics steps (in (0, 100000])
+    publish_rate_hz:    100.0                # [Hz] state topics per second of sim time (joint_states, powertrain_states, odom, wheel_pose, contact_wrench, tyre_contact); rounded to whole physics steps (in (0, 100000])
     cmd_timeout:        0.5                  # [s] sim time without a command after which that command goes to 0; 0 disables (in [0, 3600])
     publish_markers:    true                 # [-] publish the markers topic (RViz) (true or false)
     marker_rate_hz:     10.0                 # [Hz] markers per second of sim time; rounded to whole physics steps (in (0, 100000])

@@ -62,10 +62,12 @@ def offline(periods: int, target: float) -> list[State]:
     """Return the states of the environment's episode: at reset, then after each step."""
     env = MonowheelEnv()
     obs, _ = env.reset(options={'target_speed': target, 'start_speed': 0.0})
-    states = [env.state]
+    # The model's state is 8 values; joint_states carries the rolling tyre's first four (the
+    # episode's tyre rolls throughout: its slip, slip speed and clearance stay 0).
+    states = [env.state[:4]]
     for _ in range(periods):
         obs, _, terminated, _, _ = env.step(policy(obs))
-        states.append(env.state)
+        states.append(env.state[:4])
         if terminated:
             break
     return states

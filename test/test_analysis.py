@@ -138,11 +138,30 @@ def test_analyze_writes_a_report_with_figures(tmp_path, capsys):
     for needle in ('eq. (24)', 'Top speed', 'rev limiter', 'past horizontal', 'over the top',
                    'Held at constant speed', 'Saddle-node limit', 'engine couple step',
                    'full brake', 'ramp', 'tyre slides', 'lifts off', '6 x 6 grid',
-                   'peak backward swing'):
-        assert needle in text
+                   'peak backward swing', '## Gradeability', '## Hill start',
+                   '## Braking with friction', '## A hard brake over road friction and speed',
+                   'Climbing at 1.4 m/s: **17.66 deg (31.8 %)**, set by the pendulum moment',
+                   'Standing still: **19.06 deg (34.5 %)**', '| 0.20 | S |',
+                   'full brake, past horizontal: at ', 'its tyre rolled throughout'):
+        assert needle in text, needle
     assert 'loops the rider from' not in text and 'quasi-statically' not in text
-    for png in ('cruise.png', 'envelope.png', 'overturn_map.png', 'manoeuvre_map.png'):
+    # The checks by simulation agree with the closed forms on both sides of each limit.
+    assert text.count('on 0.99 x the limit it holds its speed') == 3
+    assert text.count('on 1.01 x it loses speed') == 3
+    assert 'on 0.99 x the limit it moved 0 m (stands); on 1.01 x' in text
+    for png in ('cruise.png', 'envelope.png', 'overturn_map.png', 'manoeuvre_map.png',
+                'brake_map.png'):
         assert (out / png).stat().st_size > 10_000
+
+
+def test_analyze_rejects_bad_friction_and_speeds(tmp_path, capsys):
+    assert main(['--out', str(tmp_path), '--mu', '0.5', '0']) == 2
+    assert '--mu: each must be in (0, 5]' in capsys.readouterr().err
+    assert main(['--out', str(tmp_path), '--climb-speed', '50']) == 2
+    assert "--climb-speed: must be between 0 and the rev limiter's speed" in (
+        capsys.readouterr().err)
+    with pytest.raises(SystemExit):
+        main(['--out', str(tmp_path), '--brake-map', '1'])
 
 
 def test_analyze_rejects_a_bad_sweep_parameter(tmp_path, capsys):

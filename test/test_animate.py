@@ -64,11 +64,14 @@ def test_the_drawing_is_the_markers_geometry() -> None:
     from monowheel_sim.nodes.messages import Frames, Sample, markers
 
     model = MonowheelModel(PARAMS)
-    for theta1, theta2 in ((0.0, 0.0), (0.7, 2.0), (-2.5, -9.0)):
-        state = (theta1, theta2, 0.0, 0.0)
+    for theta1, theta2, slip, clearance in ((0.0, 0.0, 0.0, 0.0), (0.7, 2.0, 0.3, 0.0),
+                                            (-2.5, -9.0, -0.2, 0.15)):
+        # (The last in flight: the wheel centre at R + clearance, as markers put it.)
+        state = model.check_state((theta1, theta2, 0.0, 0.0, slip, 0.0, clearance, 0.0))
         sample = Sample(0, state, (0.0, 0.0), model.evaluate(state, 0.0, 0.0))
         rim, spokes, arm, cog = markers(model, sample, Frames()).markers
-        drawing = vehicle_drawing(PARAMS, PARAMS.wheel_radius * theta2, theta1, theta2)
+        drawing = vehicle_drawing(PARAMS, PARAMS.wheel_radius * theta2 + slip, theta1, theta2,
+                                  clearance)
         assert drawing.centre == pytest.approx((rim.pose.position.x, rim.pose.position.z))
         assert drawing.cog == pytest.approx((cog.pose.position.x, cog.pose.position.z))
         assert drawing.cog == pytest.approx((arm.points[1].x, arm.points[1].z))

@@ -22,8 +22,10 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import replace
 import math
+from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 import pytest
 
 from monowheel_sim.config.controller import (
@@ -47,14 +49,27 @@ from monowheel_sim.control.controller import (
     HARD_FACTOR,
     MAX_STATE_RATE,
     MODE_CONTROL,
+    MODE_FLIGHT,
     MODE_HOLDING,
     MODE_INVALID,
     MODE_OUTPACED,
+    MODE_SKID,
+    MODE_SPIN,
     PERSISTENCE_S,
     RECOVERY_S,
     engine_wheel_couple,
 )
 from monowheel_sim.control.timing import MISS_LIMIT, CommandLag, LoopDelayMeter
+from monowheel_sim.control.traction import (
+    CAP_RELAX_S,
+    FLIGHT,
+    FLIGHT_CLEARANCE,
+    ROLLING,
+    SKID,
+    SPIN,
+    TractionControl,
+    read_tyre,
+)
 from monowheel_sim.model import (
     MonowheelModel,
     MonowheelParams,
@@ -427,8 +442,9 @@ def test_update_never_raises_on_a_grid_of_states() -> None:
 
 
 def test_update_never_raises_on_random_inputs_and_timing() -> None:
-    # Random states, set-points, loop delays and time steps (time going back, standing still,
-    # tiny, huge and non-finite steps), one controller through all of them.
+    # Random states (4 values, or 8 with the tyre), set-points, loop delays and time steps
+    # (time going back, standing still, tiny, huge and non-finite steps), one controller
+    # through all of them.
     rng = np.random.default_rng(11)
     ctl = SpeedController(PARAMS, DEFAULTS)
     t = 0.0
@@ -443,8 +459,11 @@ def test_update_never_raises_on_random_inputs_and_timing() -> None:
         state: tuple[float, ...] = (
             rng.normal(0.0, 2.0) * scale, rng.normal(0.0, 100.0) * scale,
             rng.normal(0.0, 3.0) * scale, rng.normal(0.0, 15.0) * scale)
+        if rng.random() < 0.3:  # with the tyre: sliding, flying, or below the road
+            state = (*state, rng.normal(0.0, 5.0) * scale, rng.normal(0.0, 2.0) * scale,
+                     rng.normal(0.0, 0.05) * scale, rng.normal(0.0, 1.0) * scale)
         if rng.random() < 0.02:
-            i = int(rng.integers(4))
+            i = int(rng.integers(len(state)))
             state = tuple(EXTREMES[rng.integers(len(EXTREMES))] if j == i else x
                           for j, x in enumerate(state))
         setpoint = (rng.normal(0.0, 20.0) if rng.random() < 0.8
@@ -455,6 +474,8 @@ def test_update_never_raises_on_random_inputs_and_timing() -> None:
         if not math.isfinite(t):
             t = 0.0
     assert ctl.invalid_inputs > 0 and ctl.resets > 0 and ctl.outpaced > 0
+    t = ctl.traction
+    assert t.skids > 0 and t.spins > 0 and t.flights > 0 and t.interventions > 0
 
 
 @pytest.mark.parametrize('speed', [0.0, 10.0, 24.0, -3.0])
@@ -871,3 +892,233 @@ def test_command_lag_from_the_applied_couple() -> None:
     fresh.sent(-1.0, 10.0)  # time went back: the history restarts
     assert fresh.lag(-0.5, 10.0) == 0.0
     assert fresh.lag(-0.5, 20.0) is None
+
+
+# ------------------------------------------------------------------ the tyre: traction control
+
+#: Ice: the default vehicle on a road of mu_s 0.15, mu_k 0.12. (On mu_s 0.3 the controller's
+#: own hard stop does not skid: test_hard_stop_at_mu_0_3_stays_rolling.)
+ICE = replace(PARAMS, friction_coefficient=0.15, kinetic_friction_coefficient=0.12)
+ICE_MODEL = MonowheelModel(ICE)
+NO_TRACTION = ControllerOptions.from_mapping({'traction_control': False})
+R = PARAMS.wheel_radius
+
+
+def _tyre_state(theta1: float, speed: float, slip_speed: float = 0.0, clearance: float = 0.0,
+                clearance_rate: float = 0.0, theta1_dot: float = 0.0) -> tuple[float, ...]:
+    """Return the model's 8 values with the wheel centre at ``speed`` [m/s] along the road."""
+    return (theta1, 3.0, theta1_dot, (speed - slip_speed) / R, 0.0, slip_speed, clearance,
+            clearance_rate)
+
+
+def test_read_tyre_tells_rolling_skid_spin_and_flight() -> None:
+    thr = DEFAULTS.slip_speed_threshold
+    four = read_tyre((0.1, 2.0, 0.0, 8.0), R, thr)
+    assert (four.state, four.measured, four.speed, four.slip_speed) == (ROLLING, False, 6.0, 0.0)
+    for state, kind, contact in (
+            (_tyre_state(0.1, 6.0), ROLLING, 'rolling'),
+            (_tyre_state(0.1, 6.0, 0.5 * thr), ROLLING, 'rolling'),  # within the threshold
+            (_tyre_state(0.1, 6.0, 0.8), SKID, 'sliding'),  # braking: the wheel too slow
+            (_tyre_state(0.1, 6.0, -0.8), SPIN, 'sliding'),  # driving: the wheel too fast
+            (_tyre_state(0.1, -2.0, -0.5), SKID, 'sliding'),  # braking in reverse
+            (_tyre_state(0.1, -2.0, 0.5), SPIN, 'sliding'),  # spinning in reverse
+            (_tyre_state(0.1, 6.0, 0.0, 0.02, 0.3), FLIGHT, 'flight'),
+            (_tyre_state(0.1, 6.0, 0.8, 0.02), FLIGHT, 'flight'),  # flight wins
+            (_tyre_state(0.1, 6.0, 0.0, 0.5 * FLIGHT_CLEARANCE), ROLLING, 'rolling'),
+            (_tyre_state(0.1, 6.0, 0.0, -0.01), ROLLING, 'rolling')):  # below the road: 0
+        tyre = read_tyre(state, R, thr)
+        assert (tyre.state, tyre.contact, tyre.measured) == (kind, contact, True), state
+        assert tyre.speed == pytest.approx(R * state[3] + state[5])
+        assert tyre.clearance == max(state[6], 0.0)
+
+
+def test_a_rolling_tyre_of_8_values_controls_as_4_bit_for_bit() -> None:
+    # The model's state of a rolling tyre (slip, slip speed, clearance and its rate 0) gives
+    # every output exactly as the 4 joint values do (the node without odom, the old loop).
+    a, b = SpeedController(PARAMS, DEFAULTS), SpeedController(PARAMS, DEFAULTS)
+    run = run_closed_loop(MODEL, SpeedController(PARAMS, DEFAULTS), lambda t: 0.0, 1.0,
+                          initial_state=cruise_state(9.0))
+    assert np.all(run.state[:, 4:] == 0.0)
+    for t, x in zip(run.time, run.state, strict=True):
+        assert a.update(t, tuple(x[:4]), 0.0) == b.update(t, tuple(x), 0.0)
+
+
+def test_the_speed_loop_measures_the_speed_along_the_road() -> None:
+    # A braking skid: the wheel turns at 5 m/s, the vehicle goes at 8 m/s. The speed loop and
+    # the output use 8 m/s (odom's), the wheel's is reported beside it.
+    ctl = SpeedController(PARAMS, DEFAULTS)
+    out = ctl.update(0.0, _tyre_state(0.3, 8.0, 3.0), 8.0)
+    assert out.speed == pytest.approx(8.0) and out.wheel_speed == pytest.approx(5.0)
+    assert out.slip_speed == 3.0 and out.reference == pytest.approx(8.0)
+
+
+@pytest.mark.parametrize('traction', [True, False])
+def test_a_braking_skid_releases_the_brake(traction: bool) -> None:
+    # Frame tilted back 20 deg braking hard from 8 m/s to a stop, the tyre skidding (the wheel
+    # at 6 m/s): with traction control no braking couple at all (brake and engine braking
+    # released), mode skid, counted; without it the loop brakes on.
+    options = DEFAULTS if traction else NO_TRACTION
+    ctl = SpeedController(PARAMS, options)
+    rolling = ctl.update(0.0, _tyre_state(0.35, 8.0), 0.0)
+    assert rolling.mode == MODE_CONTROL and rolling.tau_command < -100.0  # braking
+    out = ctl.update(0.01, _tyre_state(0.35, 7.96, 2.0), 0.0)
+    assert out.tyre == SKID and ctl.traction.skids == 1  # seen either way
+    if traction:
+        assert out.mode == MODE_SKID and out.traction_limited
+        assert out.tau_command >= 0.0 and out.brake_torque == 0.0 and out.engine_torque >= 0.0
+        assert ctl.traction.interventions == 1
+        # Rolling again: braking is limited to skid_couple_ratio of the couple it skidded at
+        # (relaxed a little over the 10 ms since).
+        again = ctl.update(0.02, _tyre_state(0.35, 7.92), 0.0)
+        low = ctl.traction.limits[0]
+        assert again.mode == MODE_CONTROL and again.tau_command >= low
+        assert low == pytest.approx(DEFAULTS.skid_couple_ratio * rolling.tau_command
+                                    * math.exp(0.01 / CAP_RELAX_S))
+    else:
+        assert out.mode == MODE_CONTROL and not out.traction_limited
+        assert out.tau_command < -100.0
+
+
+def test_a_wheel_spin_cuts_the_drive_and_flight_gets_zero_couples() -> None:
+    ctl = SpeedController(PARAMS, DEFAULTS)
+    pull = ctl.update(0.0, _tyre_state(-0.3, 2.0), 8.0)
+    assert pull.tau_command > 50.0  # driving
+    spin = ctl.update(0.01, _tyre_state(-0.3, 2.0, -1.5), 8.0)
+    assert spin.mode == MODE_SPIN and spin.tyre == SPIN and ctl.traction.spins == 1
+    assert spin.tau_command <= 0.0 and spin.brake_torque >= 0.0
+    assert ctl.traction.limits[1] == pytest.approx(DEFAULTS.skid_couple_ratio
+                                                   * pull.tau_command)
+    integral = ctl._integral
+    fly = ctl.update(0.02, _tyre_state(-0.3, 2.0, 0.0, 0.05, 0.4), 8.0)
+    assert fly.mode == MODE_FLIGHT and ctl.traction.flights == 1
+    assert (fly.engine_torque, fly.brake_torque, fly.tau_command) == (0.0, 0.0, 0.0)
+    assert ctl._integral == integral  # the speed loop does not wind up meanwhile
+    # Late (a stale sample) and not rolling: zero couples too, never the held ones.
+    late = ctl.update(0.03, _tyre_state(-0.3, 2.0, 0.0, 0.05, 0.4), 8.0,
+                      2.0 * DEFAULTS.max_loop_delay)
+    assert late.mode == MODE_FLIGHT and (late.engine_torque, late.brake_torque) == (0.0, 0.0)
+
+
+def test_learned_limits_relax_back() -> None:
+    tc = TractionControl()
+    span = (-1300.0, 1300.0)
+    tc.observe(0.0, read_tyre(_tyre_state(0.3, 8.0), R, 0.01), -400.0, 0.9, span)
+    tc.observe(0.01, read_tyre(_tyre_state(0.3, 8.0, 1.0), R, 0.01), -400.0, 0.9, span)
+    assert tc.limits == (-360.0, math.inf) and tc.skids == 1
+    rolling = read_tyre(_tyre_state(0.3, 8.0), R, 0.01)
+    tc.observe(0.01 + CAP_RELAX_S, rolling, -300.0, 0.9, span)
+    assert tc.limits[0] == pytest.approx(-360.0 * math.e)
+    assert tc.limit(rolling, -2000.0) == pytest.approx(-360.0 * math.e)
+    tc.observe(0.01 + 2.0 * CAP_RELAX_S, rolling, -300.0, 0.9, span)  # beyond the range
+    assert tc.limits == (-math.inf, math.inf) and tc.limit(rolling, -2000.0) == -2000.0
+    # A sliding episode is counted once, however long; flight and a new slide count again.
+    for k in range(5):
+        tc.observe(10.0 + 0.01 * k, read_tyre(_tyre_state(0.3, 8.0, 1.0), R, 0.01), 0.0, 0.9,
+                   span)
+    tc.observe(10.1, read_tyre(_tyre_state(0.3, 8.0, 0.0, 0.1), R, 0.01), 0.0, 0.9, span)
+    tc.observe(10.2, read_tyre(_tyre_state(0.3, 8.0, -1.0), R, 0.01), 0.0, 0.9, span)
+    assert (tc.skids, tc.spins, tc.flights) == (2, 1, 1)
+
+
+def _stop(params: MonowheelParams, options: ControllerOptions, *, measured: bool = True,
+          duration: float = 10.0) -> tuple[Any, SpeedController]:
+    """Run a hard stop (set-point 0) from 98 % of top speed; return the run, the controller."""
+    v0 = 0.98 * top_speed(params)
+    ctl = SpeedController(params, options)
+    run = run_closed_loop(MonowheelModel(params), ctl, lambda t: 0.0, duration,
+                          initial_state=(cruise(params, v0).theta1, 0.0, 0.0,
+                                         v0 / params.wheel_radius), tyre_measured=measured)
+    return run, ctl
+
+
+def _road_speed(run: Any, params: MonowheelParams) -> npt.NDArray[np.float64]:
+    """Return the wheel centre's speed along the road [m/s] at the samples (model's state)."""
+    return np.asarray(params.wheel_radius * run.state[:, 3] + run.state[:, 5])
+
+
+def _stopping_distance(run: Any, params: MonowheelParams) -> float:
+    """Return how far forward of its start [m] the wheel centre got (sampled)."""
+    x = params.wheel_radius * run.state[:, 1] + run.state[:, 4]
+    return float(np.max(x) - x[0])
+
+
+def test_hard_stop_on_ice_skids_without_traction_control_and_rolls_with_it() -> None:
+    # Measured (2026-12-22; 98 % of top speed, 9.9 m/s, to 0 on mu_s 0.15 / mu_k 0.12;
+    # stopping distance: the wheel centre's furthest point along the road):
+    #   assuming rolling (the 4 joint values): slides 6.5 s, slip speed up to 3.95 m/s; it
+    #     takes its slowed wheel's R theta2' for the speed and brakes too little: 42.2 m,
+    #     stopped at 9.4 s;
+    #   the model's 8 values, traction_control off: slides 11.7 of 15 s, slip speed up to
+    #     12.3 m/s: engine braking drives the sliding wheel backwards (to -10 m/s at its rim)
+    #     and, once the vehicle has stopped at 39.7 m (8.0 s), drives it 6.0 m backwards (at
+    #     up to 2.7 m/s);
+    #   traction control: 24 skids caught at 0.01 m/s of slip speed, 0.34 s sliding in all,
+    #     slip speed up to 0.02 m/s: 35.4 m, stopped (below 0.05 m/s from then on) at 7.6 s.
+    old, _ = _stop(ICE, DEFAULTS, measured=False)
+    off, off_ctl = _stop(ICE, NO_TRACTION)
+    on, on_ctl = _stop(ICE, DEFAULTS)
+    for run in (old, off, on):
+        assert run.departed < 1.0  # the skid begins within the first second either way
+        assert run.peak_frame_angle <= LIMIT
+    for run in (old, on):
+        assert np.all(np.abs(_road_speed(run, ICE)[run.time > 9.5]) < 0.05)  # stopped
+    assert off.sliding_time > 8.0 and off.peak_slip_speed > 10.0
+    assert np.min(_road_speed(off, ICE)) < -1.5  # slides backwards after it stopped
+    assert old.sliding_time > 5.0 and old.peak_slip_speed > 2.0
+    assert on.sliding_time < 0.05 * off.sliding_time
+    assert on.peak_slip_speed < 0.05
+    assert on_ctl.traction.skids >= 5 and on_ctl.traction.interventions > 100
+    assert off_ctl.traction.skids >= 1 and off_ctl.traction.interventions == 0
+    assert sum(o.mode == MODE_SKID for o in on.outputs) == on_ctl.traction.skids
+    assert all(o.mode == MODE_CONTROL for o in off.outputs)
+    # The stopping distances: traction control's the shortest, the rolling-assuming loop's
+    # the longest.
+    stops = {name: _stopping_distance(run, ICE) for name, run in
+             (('old', old), ('off', off), ('on', on))}
+    assert stops['on'] < 0.95 * stops['off'] < 0.95 * stops['old'], stops
+
+
+def test_hard_stop_at_mu_0_3_stays_rolling() -> None:
+    # On mu_s 0.3 / mu_k 0.25 the default controller's hard stop never reaches the friction
+    # limit: the frame's tilt (max_tilt_command 30 deg) caps braking at about 1.8 m/s^2
+    # (mu_s g is 2.9); the tyre rolls throughout, 28.6 m, and traction control never acts.
+    params = replace(PARAMS, friction_coefficient=0.3, kinetic_friction_coefficient=0.25)
+    run, ctl = _stop(params, DEFAULTS, duration=7.0)
+    assert math.isnan(run.departed) and run.sliding_time == 0.0
+    assert ctl.traction.interventions == 0 and ctl.traction.skids == 0
+    assert run.distance == pytest.approx(28.6, abs=0.1)
+
+
+def test_pull_away_on_ice_cuts_the_wheel_spin() -> None:
+    # Rest to 8 m/s on mu_s 0.15: without traction control the wheel spins up to 5.6 m/s
+    # faster than the vehicle goes and slides 6.6 of the first 10 s; with it, 16 wheel-spins
+    # caught, 0.22 s sliding, and 95 % of the set-point 0.8 s sooner (5.95 s, 2026-12-22).
+    runs = {}
+    for traction, options in ((True, DEFAULTS), (False, NO_TRACTION)):
+        ctl = SpeedController(ICE, options)
+        run = run_closed_loop(ICE_MODEL, ctl, lambda t: 8.0, 10.0)
+        reached = run.time[np.argmax(_road_speed(run, ICE) > 0.95 * 8.0)]
+        runs[traction] = (run, ctl, reached)
+    (on, on_ctl, on_t), (off, off_ctl, off_t) = runs[True], runs[False]
+    assert off.peak_slip_speed > 2.0 and off.sliding_time > 3.0
+    assert on.peak_slip_speed < 0.1 and on.sliding_time < 0.1 * off.sliding_time
+    assert on_ctl.traction.spins >= 5 and off_ctl.traction.interventions == 0
+    assert 0.0 < on_t < off_t - 0.3
+    assert on.peak_frame_angle <= LIMIT
+
+
+def test_flight_gets_zero_couples_and_the_loop_resumes_on_landing() -> None:
+    # Dropped from 0.1 m at 6 m/s, rolling speed on the wheel, set-point 6: zero couples
+    # throughout the flight (about 0.14 s), one flight counted; it lands and rolls on.
+    ctl = SpeedController(PARAMS, DEFAULTS)
+    start = (cruise(PARAMS, 6.0).theta1, 0.0, 0.0, 6.0 / R, 0.0, 0.0, 0.1, 0.0)
+    run = run_closed_loop(MODEL, ctl, lambda t: 6.0, 1.5, initial_state=start)
+    flying = [o for o, x in zip(run.outputs, run.state, strict=True)
+              if x[6] > FLIGHT_CLEARANCE]
+    assert flying and all(o.mode == MODE_FLIGHT and o.engine_torque == 0.0
+                          and o.brake_torque == 0.0 for o in flying)
+    assert 0.1 < run.flight_time < 0.2 and ctl.traction.flights == 1
+    landed = run.state[run.time > 0.5]
+    assert np.all(landed[:, 6] == 0.0) and np.all(np.abs(landed[:, 5]) < 0.01)
+    assert run.outputs[-1].mode == MODE_CONTROL
+    assert abs(run.speed[-1] - 6.0) < 0.2 and run.peak_frame_angle <= LIMIT

@@ -333,6 +333,31 @@ def test_controller_says_when_the_vehicle_differs_or_cannot_be_confirmed(log_dir
     assert 'Traceback' not in follower.stderr + lost.stderr
 
 
+def test_cdr_odometry_reads_the_centre_of_serialized_odometry() -> None:
+    # Against rclpy's own serialisation, for frame names of every length modulo 8 (the CDR
+    # alignment of what follows them).
+    from nav_msgs.msg import Odometry
+    from rclpy.serialization import serialize_message
+
+    from monowheel_sim.nodes.controller_node import cdr_odometry
+    for n in range(9):
+        for m in range(9):
+            msg = Odometry()
+            msg.header.stamp.sec, msg.header.stamp.nanosec = 77, 5_000_000 + n
+            msg.header.frame_id = 'o' * n
+            msg.child_frame_id = 'b' * m
+            p, v = msg.pose.pose.position, msg.twist.twist.linear
+            p.x, p.y, p.z = 12.5 + n, -1.0, 0.75 + m * 1e-3
+            v.x, v.y, v.z = 9.25, -2.0, -0.5 * m
+            msg.pose.pose.orientation.w = 3.0
+            msg.pose.covariance[0] = msg.twist.covariance[35] = 99.0
+            msg.twist.twist.angular.x = 7.0
+            assert cdr_odometry(serialize_message(msg)) == (
+                77_005_000_000 + n, p.x, v.x, p.z, v.z), (n, m)
+    assert cdr_odometry(b'\x00\x01\x00\x00' + bytes(12)) is None  # too short for a centre
+    assert cdr_odometry(b'\x01\x00\x00\x00' + bytes(800)) is None
+
+
 def test_cdr_stamp_reads_the_header_of_serialized_messages() -> None:
     from rclpy.serialization import serialize_message
 
@@ -345,3 +370,77 @@ def test_cdr_stamp_reads_the_header_of_serialized_messages() -> None:
         pytest.approx(5 + 9e-9)  # big-endian CDR
     assert cdr_stamp(b'\x00\x01') is None
     assert cdr_stamp(b'\x01\x00\x00\x00' + bytes(8)) is None
+
+
+def test_the_node_pairs_joint_states_with_odom_and_says_when_the_tyre_skids() -> None:
+    # In this process, no sim: the node's own callbacks fed by hand. Each update takes the
+    # odom sample of its state's stamp (waiting for it while odom comes), so that the
+    # controller sees the skid; without odom for ODOM_WAIT_S it runs on, taking the tyre to
+    # roll, and counts it.
+    from nav_msgs.msg import Odometry
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.serialization import serialize_message
+    from rclpy.signals import SignalHandlerOptions
+
+    from monowheel_sim.nodes.controller_node import ODOM_WAIT_S, ControllerNode
+
+    def joints(t: float, theta1: float, speed: float) -> JointState:
+        msg = JointState()
+        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(round(t * 1e9), 1_000_000_000)
+        msg.name = ['frame_joint', 'wheel_joint']
+        msg.position = [theta1, 2.0 + 8.0 * t]
+        msg.velocity = [0.0, speed / R]
+        return msg
+
+    def odom(t: float, speed: float) -> bytes:
+        msg = Odometry()
+        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(round(t * 1e9), 1_000_000_000)
+        msg.pose.pose.position.x = R * (2.0 + 8.0 * t)
+        msg.pose.pose.position.z = R
+        msg.twist.twist.linear.x = speed
+        return serialize_message(msg)  # the node reads odom raw
+
+    context = Context()
+    rclpy.init(context=context, domain_id=DOMAIN, signal_handler_options=SignalHandlerOptions.NO)
+    try:
+        node = ControllerNode('pairing', context=context)
+        sent: list[float] = []
+        node._pub_brake.publish = lambda m: sent.append(m.data)  # type: ignore[method-assign]
+        diagnostics: list[Any] = []
+        node._pub_diag.publish = diagnostics.append  # type: ignore[method-assign]
+        node._setpoint(0.0)
+        node._on_odom(odom(0.0, 8.0))
+        node._on_state(joints(0.0, 0.35, 8.0))  # braking hard, rolling
+        assert len(sent) == 1 and node._last is not None and node._last.tyre == 'rolling'
+        assert node._last.tau_command < -100.0
+        node._on_state(joints(0.01, 0.35, 6.0))  # the wheel at 6 m/s ...
+        assert len(sent) == 1  # ... waits for its odom sample
+        node._on_odom(odom(0.01, 7.96))  # ... the vehicle at 7.96 m/s: a skid
+        assert len(sent) == 2 and sent[-1] == 0.0
+        assert (node._last.mode, node._last.tyre) == ('skid', 'skid')
+        assert node._last.slip_speed == pytest.approx(1.96)
+        node._on_state(joints(0.02, 0.35, 7.92))  # no odom for this one
+        assert len(sent) == 2
+        time.sleep(ODOM_WAIT_S + 0.02)
+        node._run_deferred()  # (the node's timer does this)
+        assert len(sent) == 3 and node._last.tyre == 'rolling'
+        assert node._last.traction_limited  # braking within the limit learned in the skid
+        # A state whose odom sample has not come when the next state comes runs then,
+        # without: no update is lost for odom.
+        node._on_odom(odom(0.03, 7.88))
+        node._on_state(joints(0.03, 0.35, 7.88))
+        node._on_state(joints(0.04, 0.35, 7.84))
+        node._on_state(joints(0.05, 0.35, 7.80))
+        assert len(sent) == 5 and node._last.time == pytest.approx(0.04)
+        node._on_odom(odom(0.05, 7.80))
+        assert len(sent) == 6 and node._last.time == pytest.approx(0.05)
+        node._publish_diagnostics()
+        values = {kv.key: kv.value for kv in diagnostics[-1].status[0].values}
+        assert values['skids_total'] == '1' and values['odom_missing_total'] == '2'
+        assert values['updates_total'] == '6'
+        assert diagnostics[-1].status[0].level == DiagnosticStatus.WARN
+        assert 'tyre not rolling' in diagnostics[-1].status[0].message
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=context)

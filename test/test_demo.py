@@ -48,11 +48,17 @@ def test_demo_writes_a_readable_bag_a_png_and_a_summary(tmp_path: Path) -> None:
     from sensor_msgs.msg import JointState
 
     out = tmp_path / 'run'
-    done = run_demo('--out', str(out), '--profile', '0:0, 0.5:6, 7:0', '--duration', '11')
+    # At 2x real time: a free-running loop at the default 3x left the controller outpaced
+    # (coasting, as it must, and saying so) for much of the run in 2 of 4 runs on a 2-core
+    # machine with a load average of 3 (2026-12-22, the code before issue 11's controller
+    # too), and this test is about the bag and the summary, not about keeping up.
+    done = run_demo('--out', str(out), '--profile', '0:0, 0.5:6, 7:0', '--duration', '11',
+                    '--real-time-factor', '2')
     assert done.returncode == 0, done.stderr
     assert f'run directory: {out}' in done.stdout
     for row in ('top speed', 'distance', 'peak frame angle', 'peak slip margin',
-                'energy used (engine)'):
+                'energy used (engine)', 'tyre contact', 'peak slip speed',
+                'controller traction'):
         assert row in done.stdout
     assert (out / 'summary.txt').read_text().splitlines()[0].startswith('sim time')
     assert summary_value(out, 'sim time') <= 11.0  # the run, not what came after it
@@ -76,9 +82,9 @@ def test_demo_writes_a_readable_bag_a_png_and_a_summary(tmp_path: Path) -> None:
                     theirs.header.stamp.sec, theirs.header.stamp.nanosec)
                 checked += 1
     for topic in ('/cmd_vel', '/cmd_torque', '/cmd_brake', '/joint_states', '/odom',
-                  '/contact_wrench', '/diagnostics', '/clock'):
+                  '/contact_wrench', '/tyre_contact', '/diagnostics', '/clock'):
         assert counts.get(topic, 0) > 0, (topic, counts)
-    # 100 Hz over 11 s of sim time at 3x real time; the recorder only joins after discovery,
+    # 100 Hz over 11 s of sim time at 2x real time; the recorder only joins after discovery,
     # and on a loaded 2-core machine a reliable keep-last-10 stream can drop samples when the
     # recording process is starved: demand a substantial share, not all.
     assert counts['/joint_states'] > 200
@@ -86,7 +92,50 @@ def test_demo_writes_a_readable_bag_a_png_and_a_summary(tmp_path: Path) -> None:
     image = matplotlib.image.imread(out / 'demo.png')
     assert image.shape[0] > 500 and image.shape[1] > 500
     check_summary_against_header_stamps(out)
+    check_the_tyre_rows_against_the_bag(out)
     check_the_foxglove_layout_reads_the_bag(out / 'scene')  # the bag, /tf and the URDF
+
+
+def check_the_tyre_rows_against_the_bag(run: Path) -> None:
+    """Check the summary's tyre rows against the bag's tyre_contact and odom.
+
+    Independently of the demo's code: the sim's contact-mode codes (rosbags' AnyReader) and
+    the slip speed from odom's twist against R * wheel_joint's rate, paired by header stamp.
+    On the default road (mu 0.9) the profile's tyre rolls throughout: every code 0, every slip
+    speed exactly 0, and the controller saw no skid.
+    """
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_typestore
+
+    from monowheel_sim.config import SIM_NODE_OPTION_NAMES, load_vehicle
+    from monowheel_sim.config.controller import CONTROLLER_OPTION_NAMES
+
+    r = load_vehicle(ROOT / 'config' / 'monowheel.yaml',
+                     other_keys=CONTROLLER_OPTION_NAMES + SIM_NODE_OPTION_NAMES).wheel_radius
+    codes: list[float] = []
+    odom: dict[int, float] = {}
+    wheel: dict[int, float] = {}
+    with AnyReader([run / 'bag'], default_typestore=get_typestore(Stores.ROS2_KILTED)) as reader:
+        conns = [c for c in reader.connections
+                 if c.topic in ('/tyre_contact', '/odom', '/joint_states')]
+        for conn, _, raw in reader.messages(connections=conns):
+            m: Any = reader.deserialize(raw, conn.msgtype)
+            ns = m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
+            if conn.topic == '/tyre_contact':
+                codes.append(m.position[list(m.name).index('tyre_contact_mode')])
+            elif conn.topic == '/odom':
+                odom[ns] = m.twist.twist.linear.x
+            else:
+                wheel[ns] = r * m.velocity[list(m.name).index('wheel_joint')]
+    paired = [odom[ns] - wheel[ns] for ns in odom.keys() & wheel.keys()]
+    assert codes and set(codes) == {0.0}
+    assert len(paired) > 200 and max(abs(u) for u in paired) == 0.0
+    rows = dict(line.split('  ', 1) for line in (run / 'summary.txt').read_text().splitlines()
+                if '  ' in line)
+    assert rows['tyre contact'].strip().startswith('rolled throughout'), rows['tyre contact']
+    assert 'tyre_contact' in rows['tyre contact']  # names its source
+    assert rows['peak slip speed'].strip().startswith('0.000 m/s')
+    assert rows['controller traction'].strip().startswith('saw 0 skids, 0 wheel-spins, 0 flights')
 
 
 def check_every_schema_decodes_with_the_mcap_library(bag: Path, counts: dict[str, int]

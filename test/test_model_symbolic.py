@@ -27,6 +27,7 @@ import pytest
 import sympy as sp
 
 from monowheel_sim.model import MonowheelModel, MonowheelParams
+from monowheel_sim.model.dynamics import ROLLING
 from monowheel_sim.model.powertrain import HOLD
 
 t = sp.symbols('t')
@@ -308,10 +309,10 @@ def test_held_engine_couple_matches_symbolic_derivation(variant):
         th1 = rng.uniform(-0.5, 0.5)
         w1 = rng.uniform(-0.5, 0.5)
         w2 = p.max_engine_speed / p.engine_ratio + (w1 if variant == 'full' else 0.0)
-        x = (th1, 0.0, w1, w2)
+        x = model.check_state((th1, 0.0, w1, w2))
         cb = rng.uniform(0.0, 30.0)
-        mode = (1, 1, HOLD)
-        a1, a2, _, _, _, couple = model.solve(x, 50.0, cb, mode)
+        mode = (1, 1, HOLD, ROLLING)
+        a1, a2, _, _, _, couple, _, _, _, _ = model.solve(x, 50.0, cb, mode)
         want_a1, want_ce = _call(fn, p, 0.0, cb, 1.0, 1.0, th1, w1, w2,
                                  _factor(p, couple, 1.0) if variant == 'full' else 1.0)
         assert _rel(a1, want_a1) < 1e-9

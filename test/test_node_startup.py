@@ -96,8 +96,8 @@ ROOT_SECTION = render_parameter_file(MonowheelParams(wheel_radius=0.9), 'sim_nod
      r'invalid parameter: no value for wheel_radius \(.*list\.yaml, section sim_node\)'),
     ('string.yaml', 'sim_node:\n  ros__parameters:\n    wheel_radius: null\n', [],
      r"invalid parameter: wheel_radius: must be a real number, got str 'null'"),
-    ('far.yaml', VEHICLE_09.replace('body_cog_distance:         0.3  ',
-                                    'body_cog_distance:         2.0  '), [],
+    ('far.yaml', re.sub(r'body_cog_distance:( +)0\.3 ', r'body_cog_distance:\g<1>2.0 ',
+                        VEHICLE_09), [],
      r'invalid parameter: body_cog_distance: must be < rim_drive_radius \(0\.7 m\)'),
 ])
 def test_a_file_that_gives_the_node_nothing_or_is_bad_stops_it(

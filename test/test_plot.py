@@ -293,3 +293,191 @@ def test_state_samples_lost_before_the_bag_are_counted(tmp_path: Path) -> None:
     write_bag(whole, sim_messages())
     assert plot.read_bag(whole, MonowheelParams()).missing == {'joint_states': 0,
                                                                'contact_wrench': 0}
+
+
+# ---------------------------------------------------------------- the tyre's contact modes
+
+
+def test_contact_intervals_run_from_the_first_sample_in_a_mode_to_the_next_out_of_it() -> None:
+    t = np.arange(8) * 0.5
+    contact = np.array(['rolling', 'sliding', 'sliding', 'flight', 'rolling', 'rolling',
+                        'sliding', 'sliding'])
+    assert plot.contact_intervals(t, contact) == {'sliding': [(0.5, 1.5), (3.0, 3.5)],
+                                                  'flight': [(1.5, 2.0)]}
+    assert plot.contact_intervals(t, np.full(8, 'rolling')) == {'sliding': [], 'flight': []}
+
+
+@pytest.fixture(scope='module')
+def gerbil_csv(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """Write the CSV of a 6 N m engine step for 3 s (the tyre spins, lifts off and lands)."""
+    path = tmp_path_factory.mktemp('gerbil') / 'run.csv'
+    assert simulate.main(['--duration', '3', '--segments', '0:6:0', '--every', '5',
+                          '--out', str(path)]) == 0
+    return path
+
+
+def test_csv_with_the_tyre_contact_shades_the_modes_in_a_sixth_panel(
+        gerbil_csv: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    data = plot.read_csv(gerbil_csv)
+    assert data.contact is not None and data.slip_speed is not None
+    assert data.clearance is not None
+    assert set(data.contact.tolist()) == {'rolling', 'sliding', 'flight'}
+    rolling = data.contact == 'rolling'
+    assert np.all(data.slip_speed[rolling] == 0.0) and np.all(data.clearance[rolling] == 0.0)
+    assert np.all(np.isnan(data.slip_margin[~rolling]))
+    assert np.all(np.isfinite(data.slip_margin[rolling]))
+    assert data.clearance.max() > 0.1
+    out = tmp_path / 'run.png'
+    assert plot.main([str(gerbil_csv), '--out', str(out)]) == 0
+    capsys.readouterr()
+    height, _ = png_size(out)
+    assert height == 1500  # six panels of 2.5 in at 100 dpi
+
+
+def test_the_figure_shades_where_the_tyre_slides_or_flies(gerbil_csv: Path,
+                                                         tmp_path: Path,
+                                                         monkeypatch: pytest.MonkeyPatch
+                                                         ) -> None:
+    import matplotlib.figure
+
+    data = plot.read_csv(gerbil_csv)
+    saved: list[Any] = []
+    monkeypatch.setattr(matplotlib.figure.Figure, 'savefig',
+                        lambda fig, *_a, **_k: saved.append(fig))
+    plot.plot_run(data, tmp_path / 'x.png', 'test')
+    (fig,) = saved
+    spans = plot.contact_intervals(data.t, data.contact)
+    count = len(spans['sliding']) + len(spans['flight'])
+    assert len(spans['sliding']) >= 2 and len(spans['flight']) >= 1
+    primary = fig.axes[:6]
+    for ax in primary:  # every panel is shaded over the same intervals
+        assert len(ax.patches) == count
+    tyre = primary[4]
+    labels = [t.get_text() for t in tyre.get_legend().get_texts()]
+    assert labels == ["slip speed x' - R*theta2'", 'clearance', 'tyre sliding',
+                      'tyre in flight']
+    speed_labels = [t.get_text() for t in primary[0].get_legend().get_texts()]
+    assert speed_labels == ['speed dx/dt', "rim speed R*theta2'"]
+
+
+def test_a_csv_from_before_the_contact_model_plots_as_before(gerbil_csv: Path,
+                                                            tmp_path: Path) -> None:
+    import csv
+
+    with gerbil_csv.open() as f:
+        rows = list(csv.reader(f))
+    keep = [i for i, name in enumerate(rows[0]) if name not in simulate.CONTACT_COLUMNS]
+    old = tmp_path / 'old.csv'
+    old.write_text('\n'.join(','.join(r[i] for i in keep) for r in rows) + '\n')
+    data = plot.read_csv(old)
+    assert data.contact is None and data.slip_speed is None and data.clearance is None
+    assert len(data.t) == len(rows) - 1
+    out = tmp_path / 'old.png'
+    assert plot.main([str(old), '--out', str(out)]) == 0
+    assert png_size(out)[0] == 1250  # the five panels
+
+
+def test_a_csv_with_an_unknown_contact_mode_is_one_line(gerbil_csv: Path, tmp_path: Path,
+                                                       capsys: pytest.CaptureFixture[str]
+                                                       ) -> None:
+    bad = tmp_path / 'bad.csv'
+    bad.write_text(gerbil_csv.read_text().replace(',flight\n', ',flying\n', 1))
+    assert plot.main([str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert err.count('\n') == 1 and "unknown contact mode 'flying'" in err
+
+
+def contact_bag(path: Path, duration: float, tyre_topic: bool) -> tuple[Any, Any]:
+    """Write a bag as sim_node publishes a 6 N m engine step, every 10 ms; return (run, model).
+
+    joint_states, contact_wrench, odom (the wheel centre at (R theta2 + slip, R + clearance),
+    its rates) and, with ``tyre_topic``, tyre_contact (slip, slip speed and Fx; clearance, its
+    rate and Fy; the mode's code), all with the state's stamp.
+    """
+    from bag_helpers import TYPESTORE
+
+    from monowheel_sim.model import MonowheelModel, MonowheelParams
+    from monowheel_sim.model import simulate as run_model
+
+    t = TYPESTORE.types
+    model = MonowheelModel(MonowheelParams())
+    R = model.params.wheel_radius
+    run = run_model(model, duration, engine_torque=6.0)
+    header = t['std_msgs/msg/Header']
+    vec = t['geometry_msgs/msg/Vector3']
+    messages: list[tuple[str, int, Any]] = []
+    for k in range(0, len(run.time), 10):
+        x = tuple(float(v) for v in run.state[k])
+        ev = model.evaluate(x, 6.0, 0.0)
+        stamp_ns = 5_000_000_000 + k * 1_000_000
+        h = header(stamp=t['builtin_interfaces/msg/Time'](sec=stamp_ns // 1_000_000_000,
+                                                           nanosec=stamp_ns % 1_000_000_000),
+                   frame_id='')
+        messages.append(('/joint_states', stamp_ns, t['sensor_msgs/msg/JointState'](
+            header=h, name=['frame_joint', 'wheel_joint'], position=np.array(x[:2]),
+            velocity=np.array(x[2:4]), effort=np.zeros(2))))
+        messages.append(('/contact_wrench', stamp_ns, t['geometry_msgs/msg/WrenchStamped'](
+            header=h, wrench=t['geometry_msgs/msg/Wrench'](
+                force=vec(x=ev.fx, y=0.0, z=ev.fy), torque=vec(x=0.0, y=0.0, z=0.0)))))
+        pose = t['geometry_msgs/msg/Pose'](
+            position=t['geometry_msgs/msg/Point'](x=R * x[1] + x[4], y=0.0, z=R + x[6]),
+            orientation=t['geometry_msgs/msg/Quaternion'](x=0.0, y=0.0, z=0.0, w=1.0))
+        twist = t['geometry_msgs/msg/Twist'](linear=vec(x=R * x[3] + x[5], y=0.0, z=x[7]),
+                                              angular=vec(x=0.0, y=0.0, z=0.0))
+        messages.append(('/odom', stamp_ns, t['nav_msgs/msg/Odometry'](
+            header=h, child_frame_id='base_link',
+            pose=t['geometry_msgs/msg/PoseWithCovariance'](pose=pose, covariance=np.zeros(36)),
+            twist=t['geometry_msgs/msg/TwistWithCovariance'](twist=twist,
+                                                             covariance=np.zeros(36)))))
+        if tyre_topic:
+            messages.append(('/tyre_contact', stamp_ns, t['sensor_msgs/msg/JointState'](
+                header=h, name=list(plot.TYRE_CONTACT_NAMES),
+                position=np.array([x[4], x[6], float(ev.mode[3])]),
+                velocity=np.array([x[5], x[7], 0.0]), effort=np.array([ev.fx, ev.fy, 0.0]))))
+    topics = {'/joint_states': 'sensor_msgs/msg/JointState',
+              '/contact_wrench': 'geometry_msgs/msg/WrenchStamped',
+              '/odom': 'nav_msgs/msg/Odometry'}
+    if tyre_topic:
+        topics['/tyre_contact'] = 'sensor_msgs/msg/JointState'
+    write_bag(path, messages, topics=topics)
+    return run, model
+
+
+@pytest.mark.parametrize('tyre_topic', [True, False])
+def test_a_bag_gives_the_tyre_contact(tmp_path: Path, tyre_topic: bool) -> None:
+    """From tyre_contact (sim_node's mode and state), else from odom and contact_wrench."""
+    from monowheel_sim.model import MonowheelParams
+
+    bag = tmp_path / 'bag'
+    run, model = contact_bag(bag, 3.0, tyre_topic)
+    data = plot.read_bag(bag, MonowheelParams())
+    state = run.state[::10]
+    assert data.contact is not None and data.slip_speed is not None
+    assert data.clearance is not None
+    R = model.params.wheel_radius
+    expected = np.array([model.evaluate(tuple(x), 6.0, 0.0).contact for x in state])
+    assert set(expected.tolist()) == {'rolling', 'sliding', 'flight'}
+    if tyre_topic:  # the sim's own values
+        assert np.array_equal(data.contact, expected)
+        assert np.array_equal(data.slip_speed, state[:, 5])
+        assert np.array_equal(data.clearance, state[:, 6])
+        assert np.array_equal(data.energy, [model.energy(tuple(x)) for x in state])
+    else:
+        # The mode the state implies: where the state still rolls and the step that starts
+        # there slides or lifts off, odom cannot tell.
+        implied = np.where((state[:, 6] > 0.0) | (state[:, 7] > 0.0) | (expected == 'flight'),
+                           'flight', np.where(state[:, 5] != 0.0, 'sliding', 'rolling'))
+        assert np.array_equal(data.contact, implied)
+        assert np.mean(data.contact == expected) > 0.97
+        rolling = state[:, 5] == 0.0
+        assert np.all(data.slip_speed[rolling] == 0.0)  # exact: x' - R theta2' of a rolling tyre
+        assert data.slip_speed == pytest.approx(state[:, 5], abs=1e-12)
+        assert data.clearance == pytest.approx(state[:, 6], abs=1e-12)
+        assert data.energy == pytest.approx([model.energy(tuple(x)) for x in state],
+                                            rel=1e-9, abs=1e-6)
+    assert data.x == pytest.approx(R * state[:, 1] + state[:, 4], abs=1e-12)
+    assert data.speed == pytest.approx(R * state[:, 3] + state[:, 5], abs=1e-12)
+    assert np.all(np.isnan(data.slip_margin[data.contact != 'rolling']))
+    out = tmp_path / 'bag.png'
+    assert plot.main([str(bag), '--out', str(out)]) == 0
+    assert png_size(out)[0] == 1500

@@ -315,7 +315,7 @@ def test_reset_restores_the_initial_state_and_time_continues(probe: Probe,
     assert k_r >= before
     after = probe.wait_for('/rt/joint_states', lambda m: step_of(m) > k_r)
     ref = offline(k_r, step_of(after))
-    assert joint_state(after) == tuple(ref.state[-1])
+    assert joint_state(after) == tuple(ref.state[-1][:4])  # (rolling: slip etc. 0)
 
 
 # ---------------------------------------------------------------------- bad input
@@ -481,7 +481,7 @@ def test_as_fast_as_possible_is_deterministic_too(probe: Probe, params_file: Pat
         ref = offline(0, k_end, {range(k_c, k_end + 1): 6.0})
         for msg in got:
             x = ref.state[step_of(msg)]
-            assert joint_state(msg) == tuple(x)
+            assert joint_state(msg) == tuple(x[:4])
         timing = diagnostics_values(latest_diag(probe, '/fast'), 'timing')
         assert float(timing['real_time_factor_target']) == 0.0
     finally:

@@ -71,11 +71,12 @@ def _set(probe: Probe, name: str, value: object) -> tuple[bool, str]:
 
 
 def test_keep_wheel_centre_keeps_position_and_speed() -> None:
-    state = (0.3, 12.0, -0.5, 8.0)
-    th1, th2, w1, w2 = keep_wheel_centre(state, 0.75, 0.9)
-    assert (th1, w1) == (0.3, -0.5)
-    assert th2 * 0.9 == pytest.approx(12.0 * 0.75, rel=1e-15)
-    assert w2 * 0.9 == pytest.approx(8.0 * 0.75, rel=1e-15)
+    """The centre (R*theta2 + slip) and its rate stay; slip, slip speed, clearance, rate too."""
+    state = (0.3, 12.0, -0.5, 8.0, 1.25, 0.5, 0.02, -0.1)  # sliding, in flight
+    th1, th2, w1, w2, *contact = keep_wheel_centre(state, 0.75, 0.9)
+    assert (th1, w1, *contact) == (0.3, -0.5, 1.25, 0.5, 0.02, -0.1)
+    assert th2 * 0.9 + 1.25 == pytest.approx(12.0 * 0.75 + 1.25, rel=1e-15)
+    assert w2 * 0.9 + 0.5 == pytest.approx(8.0 * 0.75 + 0.5, rel=1e-15)
 
 
 def test_a_wheel_radius_change_keeps_odometry_continuous(probe: Probe,

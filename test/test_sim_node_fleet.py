@@ -90,7 +90,7 @@ def check_against_offline(probe: Probe, topic: str, params: MonowheelParams,
     ref = offline(params, start, last - joined)
     for msg in got:
         k = step_of(msg)
-        assert joint_state(msg) == ref[k - joined], f'{topic} at step {k}'
+        assert joint_state(msg) == ref[k - joined][:4], f'{topic} at step {k}'
     return len(got)
 
 

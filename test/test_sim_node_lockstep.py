@@ -51,7 +51,7 @@ PERIOD = 10  # steps per publish period (100 Hz)
 
 def policy(state: tuple[float, ...]) -> tuple[float, float]:
     """(Ce, Cb) [N m] for a state: drive against the frame's swing, brake once moving."""
-    th1, _, w1, w2 = state
+    th1, _, w1, w2 = state[:4]  # (joint_states, or the stepper's 8 values)
     return 4.0 - 6.0 * th1 - 1.5 * w1, (1.5 if w2 > 4.0 else 0.0)
 
 
@@ -134,7 +134,7 @@ def test_each_period_waits_for_the_answer_and_the_loop_is_deterministic(
     # The world, driven offline the same way: each answer latched at its state's step.
     sim = Stepper(MonowheelModel(MonowheelParams()), 1e-3, (0.0, 0.0, 0.0, 0.0))
     for msg in got:
-        assert joint_state(msg) == sim.state, f'step {sim.k}'
+        assert joint_state(msg) == sim.state[:4], f'step {sim.k}'
         ce, cb = policy(sim.state)
         sim.commands({'torque': ce, 'brake': cb})
         sim.run(PERIOD)
@@ -182,7 +182,7 @@ def test_a_fleet_in_lockstep_waits_for_every_vehicle_s_controller(
         assert k == list(range(0, PERIOD * len(msgs), PERIOD))  # every period, from step 0
         sim = Stepper(MonowheelModel(params), 1e-3, (0.0, 0.0, 0.0, 0.0))
         for msg in msgs:
-            assert joint_state(msg) == sim.state, f'step {sim.k}'
+            assert joint_state(msg) == sim.state[:4], f'step {sim.k}'
             ce, cb = policy(sim.state)
             sim.commands({'torque': ce, 'brake': cb})
             sim.run(PERIOD)

@@ -188,7 +188,7 @@ def test_run_in_chunks_is_step_by_step(compiled: bool) -> None:
     assert all(type(v) is float for v in chunked.state)
     frozen = Stepper(MODEL, 1e-3, (0.0, 0.0, 0.0, 1e200), compiled=compiled)
     assert frozen.run(5) == 0 and frozen.k == 0 and 'step 0' in (frozen.failure or '')
-    assert frozen.state == (0.0, 0.0, 0.0, 1e200)  # the last finite state is kept
+    assert frozen.state == (0.0, 0.0, 0.0, 1e200, 0.0, 0.0, 0.0, 0.0)  # the last finite one
 
 
 def test_bad_commands_are_rejected_and_the_last_valid_one_kept() -> None:
@@ -220,14 +220,18 @@ def test_reset_keeps_time_and_clears_commands() -> None:
         sim.step()
     sim.reset((0.1, 0.0, 0.0, 0.0))
     assert sim.k == 50 and sim.time == 50 * 1e-3
-    assert sim.state == (0.1, 0.0, 0.0, 0.0) and sim.requested() == (0.0, 0.0)
+    assert sim.state == (0.1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    assert sim.requested() == (0.0, 0.0)
 
 
 # ---------------------------------------------------------------------- messages
 
 
-def _sample(state: tuple[float, float, float, float], ce: float, cb: float) -> Sample:
-    return Sample(1_234_000_000, state, (ce, cb), MODEL.evaluate(state, ce, cb))
+def _sample(state: tuple[float, ...], ce: float, cb: float,
+            model: MonowheelModel = MODEL) -> Sample:
+    """Return a sample of ``state`` (4 values: rolling, slip 0; or 8), couples (ce, cb)."""
+    x = model.check_state(state)
+    return Sample(1_234_000_000, x, (ce, cb), model.evaluate(x, ce, cb))
 
 
 def test_joint_efforts_are_the_couples_between_the_bodies() -> None:
@@ -241,7 +245,7 @@ def test_joint_efforts_are_the_couples_between_the_bodies() -> None:
     assert wheel == pytest.approx(ev.drive_couple - ev.brake_couple - 0.5 * (1.5 - 0.3)
                                   - ev.rolling_couple)
     paper = MonowheelModel(MonowheelParams(), 'paper')
-    s = Sample(0, sample.state, (6.0, 0.0), paper.evaluate(sample.state, 6.0, 0.0))
+    s = _sample(sample.state, 6.0, 0.0, paper)
     assert joint_efforts(paper, s)[0] == 0.0
 
 
@@ -271,3 +275,189 @@ def test_state_messages_share_stamp_and_follow_rep103() -> None:
     phi = MODEL.params.body_cog_angle + 0.2
     assert cog.x == pytest.approx(R * 3.0 + 0.3 * math.cos(phi))
     assert cog.z == pytest.approx(R - 0.3 * math.sin(phi))
+
+
+# ---------------------------------------------------------------------- the tyre's contact
+
+#: A slippery road: a 400 N m brake from 3 m/s locks the wheel and the tyre skids for 1.97 s,
+#: then rolls again (the brake still on), never lifting off and never looping the frame.
+SLIPPERY = MonowheelModel(MonowheelParams(friction_coefficient=0.2,
+                                          kinetic_friction_coefficient=0.16))
+SKID_START = (0.0, 0.0, 0.0, 4.0)
+
+
+@pytest.mark.parametrize('compiled', [False, True])
+def test_stepper_reproduces_simulate_through_a_skid(compiled: bool) -> None:
+    """Sliding and back to rolling: the node's stepper gives simulate()'s 8 values exactly."""
+    ref = simulate(SLIPPERY, 2.1, dt=1e-3, brake_torque=400.0, initial_state=SKID_START)
+    sim = Stepper(SLIPPERY, 1e-3, SKID_START, compiled=compiled)
+    sim.command('brake', 400.0)
+    states = [sim.state]
+    for n in (1, 9, 300, 1000, 664, 1, 25, 100):  # chunks across the skid's end
+        assert sim.run(n) == n
+        states.append(sim.state)
+    assert sim.k == 2100
+    ks = list(itertools.accumulate((0, 1, 9, 300, 1000, 664, 1, 25, 100)))
+    assert [list(s) for s in states] == ref.state[ks].tolist()
+    slip_speed = ref.state[:, 5]
+    end = next(k for k in range(1, 2101) if slip_speed[k] == 0.0)  # 1974 (2026-12-22)
+    assert 1500 < end < 2000 and (slip_speed[1:end] > 0.0).all()
+    assert (slip_speed[end:] == 0.0).all()
+    assert ref.state[-1][4] > 2.0  # slid 2.46 m: x = R*theta2 + slip is not R*theta2
+
+
+def _states() -> dict[str, tuple[float, ...]]:
+    """Return a state in each contact mode (as the model decides it, couples (1, 0))."""
+    return {'rolling': (0.1, 2.0, 0.3, 3.0, 0.05, 0.0, 0.0, 0.0),
+            'sliding': (0.1, 2.0, 0.3, 3.0, 0.05, 0.4, 0.0, 0.0),
+            'flight': (0.1, 2.0, 0.3, 3.0, 0.05, 0.4, 0.01, 0.5)}
+
+
+@pytest.mark.parametrize('mode', ['rolling', 'sliding', 'flight'])
+def test_odometry_follows_the_wheel_centre_with_slip_and_clearance(mode: str) -> None:
+    """odom, /tf, wheel_pose and the markers put O at (R*theta2 + slip, 0, R + clearance)."""
+    msgs = StateMessages(MODEL, Frames())
+    sample = _sample(_states()[mode], 1.0, 0.0)
+    assert sample.evaluation.contact == mode
+    _, th2, _, w2, slip, u, z, zd = sample.state
+    R = MODEL.params.wheel_radius
+    odom = msgs.odometry(sample)
+    p, v = odom.pose.pose.position, odom.twist.twist.linear
+    assert (p.x, p.y, p.z) == (R * th2 + slip, 0.0, R + z)
+    assert (v.x, v.y, v.z) == (R * w2 + u, 0.0, zd)
+    t = msgs.transform(sample).transform.translation
+    assert (t.x, t.y, t.z) == (p.x, p.y, p.z)
+    pose = msgs.wheel_pose(sample).pose
+    assert (pose.position.x, pose.position.z) == (p.x, p.z)
+    assert pose.orientation.y == math.sin(th2 / 2)  # the wheel's own rotation, still theta2
+    rim = msgs.markers(sample).markers[0].pose.position
+    assert (rim.x, rim.z) == (p.x, p.z)
+
+
+def test_tyre_contact_says_the_mode_and_reads_back() -> None:
+    from sensor_msgs.msg import JointState
+
+    from monowheel_sim.nodes.interfaces import (
+        CONTACT_CODES,
+        TYRE_CONTACT_NAMES,
+        TYRE_CONTACT_TOPIC,
+        TYRE_CONTACT_TYPE,
+        tyre_contact,
+    )
+
+    assert TYRE_CONTACT_TOPIC == 'tyre_contact'
+    assert TYRE_CONTACT_TYPE is JointState
+    assert TYRE_CONTACT_NAMES == ('tyre_slip', 'tyre_clearance', 'tyre_contact_mode')
+    assert CONTACT_CODES == {0: 'rolling', 1: 'sliding', -1: 'sliding', 2: 'flight'}
+    msgs = StateMessages(MODEL, Frames())
+    p = MODEL.params
+    for mode, state in _states().items():
+        sample = _sample(state, 1.0, 0.0)
+        ev = sample.evaluation
+        msg = msgs.tyre_contact(sample)
+        wrench = msgs.contact_wrench(sample).wrench
+        assert (msg.header.stamp.sec, msg.header.stamp.nanosec) == (1, 234_000_000)
+        assert list(msg.name) == list(TYRE_CONTACT_NAMES)
+        code = {'rolling': 0, 'sliding': 1, 'flight': 2}[mode]
+        assert list(msg.position) == [state[4], state[6], float(code)]
+        assert list(msg.velocity) == [state[5], state[7], 0.0]
+        assert list(msg.effort) == [ev.fx, ev.fy, 0.0]
+        read = tyre_contact(msg)
+        assert read is not None
+        assert (read.mode, read.code, read.slip, read.slip_speed, read.clearance,
+                read.clearance_rate, read.fx, read.fy) == (mode, code, *state[4:], ev.fx, ev.fy)
+        assert (wrench.force.x, wrench.force.z) == (ev.fx, ev.fy)
+        if mode == 'rolling':
+            assert abs(ev.fx) <= p.friction_coefficient * ev.fy
+        elif mode == 'sliding':  # the friction force itself, against the slip speed (> 0)
+            assert ev.fx == -p.kinetic_friction_coefficient * ev.fy < 0.0
+        else:  # no contact: no force, no rolling resistance
+            assert (wrench.force.x, wrench.force.z, wrench.torque.y) == (0.0, 0.0, 0.0)
+    spinning = _sample((0.0, 0.0, 0.0, 3.0, 0.0, -0.5, 0.0, 0.0), 1.0, 0.0)
+    assert tyre_contact(msgs.tyre_contact(spinning)) == (
+        'sliding', -1, 0.0, -0.5, 0.0, 0.0, spinning.evaluation.fx, spinning.evaluation.fy)
+    # Not a tyre_contact message: None, whatever is missing or wrong.
+    assert tyre_contact(JointState(name=['tyre_slip'], position=[0.0])) is None
+    for bad in (0.5, 3.0, math.nan, math.inf):
+        msg = JointState(name=list(TYRE_CONTACT_NAMES), position=[0.0, 0.0, bad],
+                         velocity=[0.0] * 3, effort=[0.0] * 3)
+        assert tyre_contact(msg) is None, bad
+    assert tyre_contact(JointState(name=list(TYRE_CONTACT_NAMES), position=[0.0] * 3)) is None
+
+
+def _vehicle_status(model: MonowheelModel, samples: list[tuple[float, ...]],
+                    now: tuple[float, ...]) -> tuple[bytes, str, dict[str, str]]:
+    """Return the vehicle status after a window of ``samples`` (couples 0) at ``now``."""
+    from types import SimpleNamespace
+
+    from monowheel_sim.nodes import sim_diagnostics
+    from monowheel_sim.nodes.sim_vehicle import Vehicle
+
+    window = sim_diagnostics.Window(0, 0)
+    totals = sim_diagnostics.Totals()
+    holder = SimpleNamespace(window=window, model=model, totals=totals)
+    for state in samples:  # the node's own fold of a published sample
+        Vehicle.track(holder, _sample(state, 0.0, 0.0, model))  # type: ignore[arg-type]
+    sim = Stepper(model, 1e-3, now)
+    _, status = sim_diagnostics.vehicle_statuses('/mw/sim_node', window, sim, model, totals)
+    assert status.name == '/mw/sim_node: vehicle'
+    return status.level, status.message, {kv.key: kv.value for kv in status.values}
+
+
+def test_vehicle_diagnostics_say_what_the_tyre_does() -> None:
+    from diagnostic_msgs.msg import DiagnosticStatus
+
+    states = _states()
+    rolling, sliding, flight = states['rolling'], states['sliding'], states['flight']
+    level, message, values = _vehicle_status(MODEL, [rolling, sliding], sliding)
+    assert level == DiagnosticStatus.WARN
+    assert message == 'tyre sliding: slip speed 0.4 m/s (slip 0.05 m)'
+    assert (values['contact'], values['contact_window']) == ('sliding', 'rolling, sliding')
+    assert (values['slip_m'], values['slip_speed_m_s'], values['clearance_m']) == (
+        '0.05', '0.4', '0')
+    level, message, values = _vehicle_status(MODEL, [sliding, flight], flight)
+    assert level == DiagnosticStatus.WARN
+    assert message == 'tyre in flight: clearance 0.01 m, clearance rate 0.5 m/s'
+    assert (values['contact'], values['contact_window']) == ('flight', 'sliding, flight')
+    assert (values['clearance_peak_m'], values['slip_speed_peak_m_s']) == ('0.01', '0.4')
+    # Rolling samples only: the slip margin and Fy of those; none rolling: n/a.
+    assert (values['slip_margin_max'], values['normal_force_min_n'].startswith('1')) == (
+        'n/a', True)
+    # Rolling again: still WARN for this window, which saw the skid.
+    level, message, values = _vehicle_status(MODEL, [sliding, rolling], rolling)
+    assert level == DiagnosticStatus.WARN
+    assert message.startswith('tyre rolling now, after sliding since the last report')
+    assert values['contact'] == 'rolling'
+    ev = _sample(rolling, 0.0, 0.0).evaluation
+    margin = abs(ev.fx) / (MODEL.params.friction_coefficient * ev.fy)
+    assert values['slip_margin_max'] == f'{margin:.6g}'
+    level, message, values = _vehicle_status(MODEL, [rolling], rolling)
+    assert (level, message, values['contact_window']) == (DiagnosticStatus.OK, 'ok', 'rolling')
+    # The paper variant's tyre always rolls: where that fails, it says so, as before.
+    paper = MonowheelModel(MonowheelParams(friction_coefficient=0.01,
+                                           kinetic_friction_coefficient=0.01), 'paper')
+    level, message, values = _vehicle_status(paper, [(0.5, 0.0, 0.0, 3.0)], (0.0,) * 4)
+    assert level == DiagnosticStatus.WARN and 'the tyre would slide' in message
+    assert values['contact'] == 'rolling' and float(values['slip_margin_max']) >= 1.0
+
+
+def test_on_a_grade_the_frame_angle_is_from_hanging_and_odom_is_the_road_s() -> None:
+    """A frame hanging at rest on a grade reads theta1 = road_grade: 0 from hanging, upright."""
+    grade = 0.2
+    model = MonowheelModel(MonowheelParams(road_grade=grade))
+    hanging = (grade, 1.0, 0.0, 0.0)
+    level, message, values = _vehicle_status(model, [hanging], hanging)
+    assert (level, message) == (b'\x00', 'ok')  # DiagnosticStatus.OK
+    assert (values['frame_angle_peak_rad'], values['overturned']) == ('0', 'false')
+    # The CoG 0.1 rad above the true horizontal (forward), though still below the road's
+    # (alpha + theta1 = 0.1 rad from it): overturned.
+    past = (0.1 - 0.5 * math.pi, 1.0, 0.0, 0.0)
+    _, message, values = _vehicle_status(model, [past], past)
+    assert values['overturned'] == 'true' and 'frame past horizontal' in message
+    assert values['frame_angle_peak_rad'] == f'{0.5 * math.pi + 0.1:.6g}'
+    # odom is in the road's axes: x along the road, z its normal (no rotation by the grade).
+    sample = _sample(hanging, 0.0, 0.0, model)
+    odom = StateMessages(model, Frames()).odometry(sample).pose.pose
+    R = model.params.wheel_radius
+    assert (odom.position.x, odom.position.z) == (R * 1.0, R)
+    assert (odom.orientation.y, odom.orientation.w) == (0.0, 1.0)

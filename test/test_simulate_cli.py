@@ -16,7 +16,9 @@
 from __future__ import annotations
 
 import csv
+import math
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -25,6 +27,10 @@ from monowheel_sim.model import MonowheelModel, MonowheelParams, simulate
 from monowheel_sim.tools.simulate import COLUMNS, main, parse_segments
 
 ROOT = Path(__file__).resolve().parents[1]
+#: The columns before the tyre's contact model, in their order.
+OLD_COLUMNS = ('time', 'theta1', 'theta2', 'theta1_dot', 'theta2_dot', 'x', 'speed',
+               'engine_torque', 'brake_torque', 'engine_speed', 'fx', 'fy', 'rolling_couple',
+               'slip_margin', 'energy', 'work')
 
 
 def test_help_explains_the_options(capsys):
@@ -32,7 +38,8 @@ def test_help_explains_the_options(capsys):
         main(['--help'])
     assert info.value.code == 0
     text = capsys.readouterr().out
-    for option in ('--params', '--variant', '--duration', '--dt', '--segments', '--out'):
+    for option in ('--params', '--variant', '--duration', '--dt', '--segments', '--out',
+                   '--initial', '--ideal-rolling'):
         assert option in text
 
 
@@ -45,14 +52,20 @@ def test_writes_the_trajectory_of_the_core(tmp_path, capsys):
     with out.open() as f:
         rows = list(csv.DictReader(f))
     assert tuple(rows[0]) == COLUMNS
+    assert COLUMNS[:16] == OLD_COLUMNS  # the earlier columns keep their positions
     assert len(rows) == 2001
     model = MonowheelModel(MonowheelParams())
     ref = simulate(model, 2.0, engine_torque=lambda t: 2.0 if t < 1.0 else 0.0,
                    brake_torque=lambda t: 0.0 if t < 1.0 else 50.0)
     got = np.array([[float(r[c]) for c in ('theta1', 'theta2', 'theta1_dot', 'theta2_dot')]
                     for r in rows])
-    assert np.array_equal(got, ref.state)  # repr() round-trips exactly
+    assert np.array_equal(got, ref.state[:, :4])  # repr() round-trips exactly
     assert float(rows[-1]['x']) == pytest.approx(0.75 * ref.state[-1, 1])
+    # The default vehicle rolls throughout this run: no slip, no clearance.
+    assert {r['contact'] for r in rows} == {'rolling'}
+    assert all(float(r['slip_speed']) == 0.0 == float(r['clearance']) for r in rows)
+    assert all(float(r['x']) == 0.75 * float(r['theta2']) for r in rows)
+    assert all(float(r['speed']) == 0.75 * float(r['theta2_dot']) for r in rows)
     assert float(rows[1500]['brake_torque']) == 50.0
     # engine_speed [rad/s]: ne * (theta2_dot - theta1_dot), the engine relative to the frame.
     speeds = [float(r['engine_speed']) for r in rows]
@@ -80,6 +93,7 @@ def test_default_run_stops_at_the_end(tmp_path, capsys):
     assert main(['--out', str(out)]) == 0
     summary = capsys.readouterr().out
     assert 'top_speed' in summary and 'peak_frame_angle' in summary
+    assert 'the tyre rolled throughout' in summary
     with out.open() as f:
         last = list(csv.DictReader(f))[-1]
     assert float(last['speed']) == 0.0
@@ -135,7 +149,9 @@ def test_streamed_rows_are_the_trajectory_kept_in_memory(tmp_path):
     assert len(rows) == len(steps)
     got = np.array([[float(r[c]) for c in ('theta1', 'theta2', 'theta1_dot', 'theta2_dot')]
                     for r in rows])
-    assert np.array_equal(got, ref.state[steps])
+    assert np.array_equal(got, ref.state[steps, :4])
+    tyre = np.array([[float(r[c]) for c in ('slip_speed', 'clearance')] for r in rows])
+    assert np.array_equal(tyre, ref.state[steps][:, [5, 6]])
 
 
 def test_a_long_run_streams_in_constant_memory(tmp_path):
@@ -178,3 +194,135 @@ def test_a_full_disk_is_one_line_and_keeps_what_was_written(capsys):
     err = capsys.readouterr().err
     assert err.count('\n') == 1
     assert 'writing /dev/full failed: No space left on device' in err
+
+
+# ---------------------------------------------------------------- the tyre's contact modes
+
+
+def read_rows(path: Path) -> list[dict[str, str]]:
+    with path.open() as f:
+        return list(csv.DictReader(f))
+
+
+@pytest.fixture(scope='module')
+def gerbil(tmp_path_factory: pytest.TempPathFactory) -> tuple[list[dict[str, str]], str, Any]:
+    """Run a 6 N m engine step for 3 s: the frame loops, the tyre spins, lifts off, lands.
+
+    Returns the CSV rows (every step), the printed summary and the core's trajectory.
+    """
+    import contextlib
+    import io
+
+    out = tmp_path_factory.mktemp('gerbil') / 'run.csv'
+    text = io.StringIO()
+    with contextlib.redirect_stdout(text):
+        assert main(['--duration', '3', '--segments', '0:6:0', '--every', '1',
+                     '--out', str(out)]) == 0
+    ref = simulate(MonowheelModel(MonowheelParams()), 3.0, engine_torque=6.0)
+    return read_rows(out), text.getvalue(), ref
+
+
+def test_the_csv_follows_the_tyre_through_sliding_and_flight(gerbil) -> None:
+    rows, _, ref = gerbil
+    p = MonowheelParams()
+    R, mu_s, mu_k = p.wheel_radius, p.friction_coefficient, p.kinetic_friction_coefficient
+    modes = [r['contact'] for r in rows]
+    assert set(modes) == {'rolling', 'sliding', 'flight'}
+    state = ref.state
+    for k, r in enumerate(rows):
+        x = state[k]
+        # x is the wheel centre along the road, speed its rate; both differ from R*theta2 once
+        # the tyre has slid.
+        assert float(r['x']) == R * x[1] + x[4]
+        assert float(r['speed']) == R * x[3] + x[5]
+        assert float(r['slip_speed']) == x[5] and float(r['clearance']) == x[6]
+        fx, fy, margin = float(r['fx']), float(r['fy']), float(r['slip_margin'])
+        if r['contact'] == 'rolling':
+            assert x[5] == 0.0 and x[6] == 0.0
+            assert fy > 0.0 and margin == abs(fx) / (mu_s * fy) and margin <= 1.0 + 1e-9
+        elif r['contact'] == 'sliding':
+            assert x[6] == 0.0 and fy >= 0.0 and math.isnan(margin)
+            if x[5] != 0.0:
+                assert fx == pytest.approx(-mu_k * fy * math.copysign(1.0, x[5]), rel=1e-12)
+        else:
+            assert fx == 0.0 and fy == 0.0 and math.isnan(margin)
+    # The slip and the clearance show in the state: the centre has slid, the tyre flew.
+    assert float(rows[-1]['x']) != R * float(rows[-1]['theta2'])
+    assert max(float(r['clearance']) for r in rows) > 0.1
+
+
+def test_the_summary_says_when_the_tyre_left_rolling(gerbil) -> None:
+    rows, text, ref = gerbil
+    first = {mode: next(float(r['time']) for r in rows if r['contact'] == mode)
+             for mode in ('sliding', 'flight')}
+    assert 0.5 < first['sliding'] < first['flight'] < 3.0
+    lines = {line.split()[0]: line for line in text.splitlines() if line.startswith('  ')}
+    assert float(lines['left_rolling'].split()[1]) == pytest.approx(first['sliding'])
+    assert float(lines['first_sliding'].split()[1]) == pytest.approx(first['sliding'])
+    assert float(lines['first_flight'].split()[1]) == pytest.approx(first['flight'])
+    assert 'the tyre left rolling' in lines['contact']
+    assert lines['contact'].endswith(f'at the end: {rows[-1]["contact"]}')
+    # The rolling model's slip margin is reported over the rolling samples only.
+    assert 'while rolling only' in lines['peak_slip_margin']
+    rolling = [float(r['slip_margin']) for r in rows if r['contact'] == 'rolling']
+    assert float(lines['peak_slip_margin'].split()[1]) == pytest.approx(max(rolling), abs=1e-4)
+    assert float(lines['peak_clearance'].split()[1]) == pytest.approx(ref.state[:, 6].max(),
+                                                                       abs=1e-4)
+    assert float(lines['slid'].split()[1]) == pytest.approx(ref.state[-1, 4], abs=1e-4)
+    assert float(lines['distance'].split()[1]) == pytest.approx(float(rows[-1]['x']), abs=1e-4)
+
+
+@pytest.mark.parametrize('argv', [['--ideal-rolling'], ['--variant', 'paper']])
+def test_an_ideal_rolling_run_says_from_when_it_is_outside_its_validity(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str], argv: list[str]) -> None:
+    out = tmp_path / 'run.csv'
+    # A hard launch: the held-rolling tyre would need more friction than it has, or lift.
+    assert main([*argv, '--duration', '2', '--segments', '0:6:0', '--every', '1',
+                 '--out', str(out)]) == 0
+    text = capsys.readouterr().out
+    rows = read_rows(out)
+    assert {r['contact'] for r in rows} == {'rolling'}
+    assert all(float(r['slip_speed']) == 0.0 == float(r['clearance']) for r in rows)
+    assert 'ideal rolling' in text and 'the tyre rolls whatever the forces' in text
+    mu = MonowheelParams().friction_coefficient
+    lift = [float(r['time']) for r in rows if float(r['fy']) <= 0.0]
+    slide = [float(r['time']) for r in rows
+             if 0.0 < mu * float(r['fy']) < abs(float(r['fx']))]
+    beyond = sorted(lift[:1] + slide[:1])
+    if argv == ['--ideal-rolling']:
+        assert beyond, 'the run should leave the rolling model\'s validity'
+        line = next(x for x in text.splitlines() if x.split()[:1] == ['valid_until'])
+        assert float(line.split()[1]) == pytest.approx(beyond[0])
+        assert "outside the model's validity" in line
+        assert f'slide from t = {slide[0]:.4f} s' in line
+        assert f'lift off from t = {lift[0]:.4f} s' in line
+    else:  # the paper's normal force is the constant M g: its tyre holds here
+        assert not beyond
+        assert 'valid             throughout' in text
+
+
+def test_initial_starts_rolling_and_the_mode_is_decided_at_t0(tmp_path: Path,
+                                                             capsys: pytest.CaptureFixture[str]
+                                                             ) -> None:
+    """A full brake at 5 m/s on a wet road: the tyre skids from the first step on."""
+    wet = tmp_path / 'wet.yaml'
+    wet.write_text('sim_node:\n  ros__parameters:\n    friction_coefficient: 0.3\n'
+                   '    kinetic_friction_coefficient: 0.25\n', encoding='utf-8')
+    out = tmp_path / 'run.csv'
+    w2 = 5.0 / 0.75
+    assert main(['--params', str(wet), '--duration', '1', '--segments', '0:0:600',
+                 '--initial', '0', '0', '0', repr(w2), '--every', '1', '--out', str(out)]) == 0
+    text = capsys.readouterr().out
+    rows = read_rows(out)
+    first = rows[0]
+    # x0 = R*theta2_0, dx/dt = R*theta2_dot_0, slip speed and clearance 0 ...
+    assert (float(first['x']), float(first['speed'])) == (0.0, 0.75 * w2)
+    assert float(first['slip_speed']) == 0.0 == float(first['clearance'])
+    # ... and the mode that starts there is a skid at mu_k (a braking skid: slip speed > 0).
+    assert first['contact'] == 'sliding'
+    assert float(first['fx']) == pytest.approx(-0.25 * float(first['fy']), rel=1e-12)
+    assert float(rows[1]['slip_speed']) > 0.0
+    assert rows[-1]['contact'] == 'rolling'  # the skid ends: rolling again
+    line = next(x for x in text.splitlines() if x.split()[:1] == ['first_sliding'])
+    assert float(line.split()[1]) == 0.0
+    assert 'first_flight' in text and 'never' in text

@@ -37,7 +37,7 @@ TF_OFF = '/tf is off: tf2_msgs is not installed'
 
 
 def sample(theta2: float = 2.0, stamp: int = 1_234_000_000) -> Sample:
-    state = (0.1, theta2, 0.0, 3.0)
+    state = MODEL.check_state((0.1, theta2, 0.0, 3.0, 0.25, 0.5, 0.0, 0.0))  # sliding
     return Sample(stamp, state, (1.0, 0.0), MODEL.evaluate(state, 1.0, 0.0))
 
 
@@ -57,7 +57,8 @@ def test_transform_is_the_odometry_pose_with_its_stamp():
     p = odom.pose.pose.position
     tr = t.transform.translation
     assert (tr.x, tr.y, tr.z) == (p.x, p.y, p.z)
-    assert tr.x == pytest.approx(MODEL.params.wheel_radius * 2.0)
+    assert tr.x == MODEL.params.wheel_radius * 2.0 + 0.25  # the wheel centre: R*theta2 + slip
+    assert tr.z == MODEL.params.wheel_radius
     q = t.transform.rotation
     assert (q.x, q.y, q.z, q.w) == (0.0, 0.0, 0.0, 1.0)
 

@@ -121,6 +121,18 @@ class ControllerOptions(Options):
         math.radians(30.0), 'rad', 'largest quasi-static frame tilt the speed loop may ask for '
         'while the supervisor is on (limits acceleration and braking to what the frame can '
         'carry)', 0.0, _HALF_PI, low_open=True)
+    traction_control: bool = option(
+        'bool', True, '-', 'react to the tyre leaving rolling, seen in odom against the wheel '
+        'rate: in a braking skid release the brake (and engine braking), in a wheel-spin cut '
+        'the drive, in flight command zero couples, then limit that couple to '
+        'skid_couple_ratio times the one the tyre slid at (false only to demonstrate a skid)')
+    slip_speed_threshold: float = _double(
+        0.01, 'm/s', 'the tyre slides when |odom speed along the road - R * wheel rate| (its '
+        'slip speed) exceeds this', 0.0, 100.0, low_open=True)
+    skid_couple_ratio: float = _double(
+        0.9, '1', 'after the tyre slid, the wheel couple that drove the slide (braking in a '
+        'skid, drive in a wheel-spin) is limited to this fraction of the one in force when it '
+        'began; the limit relaxes back by a factor e every 2 s', 0.0, 1.0, low_open=True)
     max_loop_delay: float = _double(
         0.05, 's', 'largest sim time from a joint_states sample to the command computed from '
         'it taking effect; beyond it the controller holds its last couple computed from a '

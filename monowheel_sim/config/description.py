@@ -58,8 +58,10 @@ from xml.sax.saxutils import quoteattr
 from ..model import MonowheelParams
 
 __all__ = ['DRIVE_JOINT', 'DRIVE_LINK', 'FRAME_JOINT', 'FRAME_LINK', 'JOINT_AXIS', 'JOINT_NAMES',
-           'ROOT_LINK', 'ROS2_CONTROL_PLUGIN', 'TYRE_WIDTH', 'WHEEL_JOINT', 'WHEEL_LINK',
-           'drive_effort_limit', 'drive_velocity_limit', 'render_urdf', 'ros2_control_lines']
+           'ROOT_LINK', 'ROS2_CONTROL_PLUGIN', 'TYRE_CLEARANCE', 'TYRE_CONTACT_NAMES',
+           'TYRE_CONTACT_TOPIC', 'TYRE_MODE', 'TYRE_SLIP', 'TYRE_WIDTH', 'WHEEL_JOINT',
+           'WHEEL_LINK', 'drive_effort_limit', 'drive_velocity_limit', 'render_urdf',
+           'ros2_control_lines']
 
 ROOT_LINK = 'base_link'
 WHEEL_LINK = 'wheel'
@@ -72,6 +74,15 @@ WHEEL_JOINT = 'wheel_joint'
 DRIVE_JOINT = 'drive_joint'
 #: The joints in state order (the names of ``joint_states``).
 JOINT_NAMES = (FRAME_JOINT, WHEEL_JOINT, DRIVE_JOINT)
+#: The tyre's contact state: sim_node's topic (relative: ``<namespace>/tyre_contact``), a
+#: sensor_msgs/JointState whose entries are the contact's coordinates (docs/ros_interfaces.md;
+#: their units and signs in :mod:`monowheel_sim.nodes.interfaces`). Named here, without ROS,
+#: for the offline tools that read bags.
+TYRE_CONTACT_TOPIC = 'tyre_contact'
+TYRE_SLIP = 'tyre_slip'
+TYRE_CLEARANCE = 'tyre_clearance'
+TYRE_MODE = 'tyre_contact_mode'
+TYRE_CONTACT_NAMES = (TYRE_SLIP, TYRE_CLEARANCE, TYRE_MODE)
 #: The hardware plugin of the ``<ros2_control>`` block: a description, not a simulation.
 ROS2_CONTROL_PLUGIN = 'mock_components/GenericSystem'
 #: Axis of every joint in its parent link: positive rotation about +y rolls forward.

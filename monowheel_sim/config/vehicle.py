@@ -72,8 +72,8 @@ class VehicleOptions(Options):
         'of the paper\'s energies, eqs. 14 and 17) or printed (eqs. 20 and 21 as printed, '
         'errors included)', choices=VARIANTS, read_only=True)
     publish_rate_hz: float = _rate(
-        100.0, 'state topics per second of sim time (joint_states, odom, wheel_pose, '
-        'contact_wrench); rounded to whole physics steps')
+        100.0, 'state topics per second of sim time (joint_states, powertrain_states, odom, '
+        'wheel_pose, contact_wrench, tyre_contact); rounded to whole physics steps')
     cmd_timeout: float = option(
         'double', 0.5, 's', 'sim time without a command after which that command goes to 0; '
         '0 disables', low=0.0, high=3600.0)

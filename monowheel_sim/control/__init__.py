@@ -18,8 +18,11 @@ damping, the frame supervisor, allocation to engine and brake) is what ``control
 runs each control period; :func:`frame_bounds` is the supervisor's invariant bound on the wheel
 couple (kept safe to release at any moment of the hold), :func:`coast_tilt_limits` the angles
 a released frame may start from,
-:class:`LoopDelayMeter` measures how far the sim has run ahead of a command. Sign conventions
-and the reduced frame pendulum: :mod:`monowheel_sim.control.vehicle`.
+:class:`LoopDelayMeter` measures how far the sim has run ahead of a command;
+:func:`read_tyre` tells from a state whether the tyre rolls, skids, spins or flies, and
+:class:`TractionControl` is the controller's reaction to it
+(:mod:`monowheel_sim.control.traction`). Sign conventions and the reduced frame pendulum:
+:mod:`monowheel_sim.control.vehicle`.
 """
 
 from .controller import ControlOutput, SetpointTimeout, SpeedController, allocate, couple_range
@@ -32,6 +35,7 @@ from .supervisor import (
     frame_gains,
 )
 from .timing import LoopDelayMeter
+from .traction import TractionControl, TyreReading, read_tyre
 from .vehicle import FramePendulum, VehicleConstants, wrap_angle
 
 __all__ = [
@@ -41,6 +45,8 @@ __all__ = [
     'LoopDelayMeter',
     'SetpointTimeout',
     'SpeedController',
+    'TractionControl',
+    'TyreReading',
     'VehicleConstants',
     'allocate',
     'coast_energy',
@@ -49,5 +55,6 @@ __all__ = [
     'couple_range',
     'frame_bounds',
     'frame_gains',
+    'read_tyre',
     'wrap_angle',
 ]

@@ -21,6 +21,12 @@ sample's step for a delay that varies, as when the sim outpaces the controller).
 effect in the order they were sent, as on a reliable stream, and ``cmd_timeout`` zeroes the
 held couples as sim_node's does. Used by the tests to check the controller quickly, and to
 compare with the ROS run.
+
+The controller gets what controller_node gets: the model's 8-value state (controller_node
+builds it from joint_states and odom: the wheel centre's position and speed along the road,
+its height), so that it sees the tyre slide or lift off exactly as it happens. With
+``tyre_measured`` false it gets the 4 rolling values only (theta1, theta2, theta1',
+theta2'), as a controller that assumes rolling.
 """
 
 from __future__ import annotations
@@ -42,20 +48,31 @@ __all__ = ['ClosedLoopRun', 'run_closed_loop']
 
 @dataclass(frozen=True)
 class ClosedLoopRun:
-    """Samples at every control period: time [s], state rows, and the controller outputs.
+    """Samples at every control period: time [s], state rows (8 values), the controller outputs.
 
-    ``peak_frame_angle`` is the largest |frame angle from hanging| [rad] over every physics
-    step, not only the sampled ones.
+    Over every physics step, not only the sampled ones: ``peak_frame_angle`` is the largest
+    |frame angle from hanging| [rad]; ``sliding_time`` and ``flight_time`` [s] the sim time
+    the tyre slid and flew; ``departed`` [s] the end of the first step in which it left
+    rolling (NaN: it rolled throughout); ``peak_slip_speed`` the largest |slip speed| [m/s];
+    ``distance`` [m] the wheel centre's travel along the road, start to end.
     """
 
     time: npt.NDArray[np.float64]
     state: npt.NDArray[np.float64]
     outputs: list[ControlOutput]
     peak_frame_angle: float = 0.0
+    sliding_time: float = 0.0
+    flight_time: float = 0.0
+    departed: float = math.nan
+    peak_slip_speed: float = 0.0
+    distance: float = 0.0
 
     @property
     def speed(self) -> npt.NDArray[np.float64]:
-        """Forward speed R * theta2' [m/s]."""
+        """The controller's measured speed [m/s]: the wheel centre's along the road (odom's).
+
+        ``R theta2'`` with ``tyre_measured`` false.
+        """
         return np.array([o.speed for o in self.outputs])
 
     @property
@@ -70,7 +87,8 @@ def run_closed_loop(model: MonowheelModel, controller: SpeedController,
                     initial_state: Sequence[float] = (0.0, 0.0, 0.0, 0.0),
                     stop: Callable[[State], bool] | None = None,
                     cmd_timeout: float = 0.0,
-                    report_delay: bool = False) -> ClosedLoopRun:
+                    report_delay: bool = False,
+                    tyre_measured: bool = True) -> ClosedLoopRun:
     """Run the loop for ``duration`` [s] of sim time with set-point ``setpoint(t)`` [m/s].
 
     ``delay_steps`` (an int, or a function of the sample's step) is the number of physics
@@ -79,6 +97,7 @@ def run_closed_loop(model: MonowheelModel, controller: SpeedController,
     its measured loop delay. ``cmd_timeout`` [s] (0: none) zeroes
     the couples when no command has taken effect for that long, as sim_node does.
     ``stop(state)`` may end the run early (e.g. once the frame has overturned).
+    ``initial_state`` has 4 values (rolling) or 8; ``tyre_measured`` (module docstring).
     """
     per = max(1, round(controller.options.period / dt))
     n = round(duration / dt)
@@ -90,16 +109,21 @@ def run_closed_loop(model: MonowheelModel, controller: SpeedController,
     received = 0
     times, states, outputs = [], [], []
     alpha = model.params.body_cog_angle
-    peak = 0.0
+    radius = model.params.wheel_radius
+    start = radius * state[1] + state[4]
+    peak = peak_slip = sliding = flight = 0.0
+    departed = math.nan
     for k in range(n + 1):
         t = k * dt
         peak = max(peak, abs(frame_angle(alpha, state[0])))
+        peak_slip = max(peak_slip, abs(state[5]))
         if k % per == 0:
             d = delay_steps(k) if callable(delay_steps) else delay_steps
             # In order: a command never takes effect before the one sent before it.
             last_effect = max(last_effect, k + d)
             delay = (last_effect - k) * dt if report_delay else None
-            out = controller.update(t, state, setpoint(t), delay)
+            measured = state if tyre_measured else state[:4]
+            out = controller.update(t, measured, setpoint(t), delay)
             pending.append((last_effect, out.engine_torque, out.brake_torque))
             times.append(t)
             states.append(state)
@@ -115,4 +139,15 @@ def run_closed_loop(model: MonowheelModel, controller: SpeedController,
             break
         ce_l, cb_l = limit_couples(model.params, ce, cb, model.engine_speed(state))
         state = model.step(state, ce_l, cb_l, dt)
-    return ClosedLoopRun(np.array(times), np.array(states), outputs, peak)
+        rolled = state[5] == 0.0 and state[6] == 0.0 and state[7] == 0.0
+        if not rolled:
+            # Exactly: rolling is slip speed, clearance and its rate all 0 (dynamics.State).
+            if state[6] > 0.0:
+                flight += dt
+            else:
+                sliding += dt
+            if math.isnan(departed):
+                departed = (k + 1) * dt
+    distance = radius * state[1] + state[4] - start
+    return ClosedLoopRun(np.array(times), np.array(states), outputs, peak, sliding, flight,
+                         departed, peak_slip, distance)

@@ -34,11 +34,16 @@ drives the wheel. Hence a cascade:
 4. **Frame loop** (inner): ``tau += K_tilt (psi - psi_cmd) + K_rate theta1'`` stiffens the
    frame's pendulum and damps its swing (the slosh after a speed change),
    :func:`~monowheel_sim.control.supervisor.frame_gains`.
-5. **Supervisor** (:func:`~monowheel_sim.control.supervisor.frame_bounds`): clip tau to the
+5. **Traction** (:mod:`~monowheel_sim.control.traction`, with traction_control): with the
+   tyre measured (the model's 8-value state: controller_node pairs joint_states with odom), no
+   braking couple in a skid, no drive in a wheel-spin, zero in flight, and afterwards the
+   couple that drove the slide limited to skid_couple_ratio of the one it slid at. The speed
+   loop measures the speed along the road (odom's), not ``R theta2'``.
+6. **Supervisor** (:func:`~monowheel_sim.control.supervisor.frame_bounds`): clip tau to the
    interval that keeps the frame within max_frame_angle - supervisor_margin for as long as
    the couple is held, and safe to release at any moment of the hold (a coasting frame then
    stays within max_frame_angle), within the actuators' range.
-6. **Allocation** (:func:`allocate`): the engine first (drive and engine braking), the
+7. **Allocation** (:func:`allocate`): the engine first (drive and engine braking), the
    friction brake for the braking it cannot give; both through
    :func:`monowheel_sim.model.limit_couples`.
 
@@ -81,12 +86,29 @@ from ..config.controller import ControllerOptions
 from ..model import MonowheelParams, ParameterError, limit_couples
 from ..model.dynamics import transmitted
 from .supervisor import CoupleBounds, coast_tilt_limits, frame_bounds, frame_gains
+from .traction import FLIGHT, ROLLING, SKID, SPIN, TractionControl, TyreReading, read_tyre
 from .vehicle import VehicleConstants
 
-__all__ = ['HARD_FACTOR', 'MAX_STATE_RATE', 'MODE_CONTROL', 'MODE_HOLDING', 'MODE_INVALID',
-           'MODE_OUTPACED',
-           'PERSISTENCE_S', 'RECOVERY_S', 'ControlOutput', 'SetpointTimeout', 'SpeedController',
-           'allocate', 'couple_range', 'engine_wheel_couple']
+__all__ = [
+    'HARD_FACTOR',
+    'MAX_STATE_RATE',
+    'MODE_CONTROL',
+    'MODE_FLIGHT',
+    'MODE_HOLDING',
+    'MODE_INVALID',
+    'MODE_OUTPACED',
+    'MODE_SKID',
+    'MODE_SPIN',
+    'PERSISTENCE_S',
+    'RECOVERY_S',
+    'TRACTION_MODES',
+    'ControlOutput',
+    'SetpointTimeout',
+    'SpeedController',
+    'allocate',
+    'couple_range',
+    'engine_wheel_couple',
+]
 
 #: A gap between two state samples longer than this [s] restarts the controller.
 MAX_GAP_S = 1.0
@@ -121,6 +143,13 @@ MODE_CONTROL = 'control'
 MODE_HOLDING = 'holding'
 MODE_OUTPACED = 'outpaced'
 MODE_INVALID = 'invalid'
+#: Modes of the traction reaction (:mod:`~monowheel_sim.control.traction`, with
+#: traction_control): a braking skid (brake released), a wheel-spin (drive cut), flight
+#: (zero couples). The loop is closed otherwise as in :data:`MODE_CONTROL`.
+MODE_SKID = SKID
+MODE_SPIN = SPIN
+MODE_FLIGHT = FLIGHT
+TRACTION_MODES = (MODE_SKID, MODE_SPIN, MODE_FLIGHT)
 
 
 @dataclass(frozen=True)
@@ -137,9 +166,19 @@ class ControlOutput:
     ``mode`` is :data:`MODE_CONTROL`, :data:`MODE_HOLDING` (the loop delay is beyond
     max_loop_delay: the last couple computed from a fresh state, again), :data:`MODE_OUTPACED`
     (coasting: it stayed beyond) or :data:`MODE_INVALID` (zero couples for an input that is
-    no state); ``loop_delay`` the delay [s of sim time] passed to the update (None: not measured).
-    ``speed`` and ``frame_angle`` are NaN for an invalid state. ``reset``: the controller
-    restarted; ``remapped``: the sim re-mapped the wheel angle (a new wheel radius, taken).
+    no state), or, with traction_control and a tyre that does not roll, :data:`MODE_SKID`,
+    :data:`MODE_SPIN` or :data:`MODE_FLIGHT` (the traction reaction is acting); ``loop_delay``
+    the delay [s of sim time] passed to the update (None: not measured). ``reset``: the
+    controller restarted; ``remapped``: the sim re-mapped the wheel angle (a new wheel radius,
+    taken).
+
+    The tyre (:func:`~monowheel_sim.control.traction.read_tyre`): ``speed`` [m/s] is the wheel
+    centre's speed along the road (odom's; ``R theta2'`` when the state has no tyre),
+    ``wheel_speed`` [m/s] ``R theta2'``, ``slip_speed`` [m/s] their difference, ``clearance``
+    [m] the wheel centre's height above R, ``tyre`` what it does (``rolling``, ``skid``,
+    ``spin``, ``flight``), ``traction_limited``: the traction reaction changed the request.
+    Speeds, ``frame_angle`` and the tyre's values are NaN (``tyre`` ``unknown``) for an invalid
+    state.
     """
 
     time: float
@@ -162,6 +201,11 @@ class ControlOutput:
     mode: str = MODE_CONTROL
     loop_delay: float | None = None
     remapped: bool = False
+    wheel_speed: float = 0.0
+    slip_speed: float = 0.0
+    clearance: float = 0.0
+    tyre: str = ROLLING
+    traction_limited: bool = False
 
 
 def couple_range(params: MonowheelParams) -> tuple[float, float]:
@@ -274,12 +318,17 @@ class SetpointTimeout:
 
 
 def _finite_state(time: float, state: Sequence[float]) -> bool:
-    """Tell whether time and state are finite and the rates within :data:`MAX_STATE_RATE`."""
-    if len(state) != 4 or not math.isfinite(time):
+    """Tell whether time and state are finite and the rates within :data:`MAX_STATE_RATE`.
+
+    A state is 4 values or 8 (with the tyre: slip, slip speed, clearance and its rate, whose
+    rates count as rates too, in m/s).
+    """
+    if len(state) not in (4, 8) or not math.isfinite(time):
         return False
     if not all(math.isfinite(x) for x in state):
         return False
-    return abs(state[2]) <= MAX_STATE_RATE and abs(state[3]) <= MAX_STATE_RATE
+    rates = (state[2], state[3], *state[5:8:2])
+    return all(abs(r) <= MAX_STATE_RATE for r in rates)
 
 
 class SpeedController:
@@ -289,7 +338,9 @@ class SpeedController:
     equations are assumed). Counters: ``supervisor_interventions`` and ``saturations``
     (control periods), ``resets`` (state jumps), ``holds`` (updates that held a couple while
     late), ``outpaced`` (times the loop delay guard took over), ``invalid_inputs`` (updates
-    with an input that is no state), ``remaps`` (wheel re-mappings recognised).
+    with an input that is no state), ``remaps`` (wheel re-mappings recognised); the tyre's
+    (``traction``, :class:`~monowheel_sim.control.traction.TractionControl`): skids,
+    wheel-spins and flights seen, and the updates in which the traction reaction acted.
     """
 
     def __init__(self, params: MonowheelParams, options: ControllerOptions) -> None:
@@ -315,6 +366,8 @@ class SpeedController:
         self.holds = 0
         self._fresh_since: float | None = None  # sim time the delay went back below half
         self._late_since: float | None = None  # sim time the delay went above the threshold
+        self.traction = TractionControl()
+        self._last_tau = 0.0  # the wheel couple last commanded [N m]
 
     def configure(self, params: MonowheelParams, options: ControllerOptions) -> None:
         """Take new vehicle parameters or options; the controller state carries on."""
@@ -472,27 +525,31 @@ class SpeedController:
 
     # ------------------------------------------------------------------ the update
 
-    def _output(self, time: float, setpoint: float, speed: float, psi: float, ce: float,
-                cb: float, tau: float, mode: str, reset: bool, loop_delay: float | None,
-                remapped: bool) -> ControlOutput:
-        """Build an output without the loop's terms (coasting or an invalid input)."""
+    def _output(self, time: float, setpoint: float, tyre: TyreReading | None, psi: float,
+                ce: float, cb: float, tau: float, mode: str, reset: bool,
+                loop_delay: float | None, remapped: bool) -> ControlOutput:
+        """Build an output without the loop's terms (coasting, holding or an invalid input)."""
+        nan = math.nan
+        speed = tyre.speed if tyre is not None else nan
         ref = self._reference if self._reference is not None else speed
         low, high = couple_range(self.params)
         return ControlOutput(time, setpoint, ref, 0.0, speed, psi, 0.0, 0.0, 0.0, tau,
                              CoupleBounds(low, high), tau, ce, cb, False, False, reset, mode,
-                             loop_delay, remapped)
+                             loop_delay, remapped, *_tyre_fields(tyre), False)
 
     def update(self, time: float, state: Sequence[float], setpoint: float,
                loop_delay: float | None = None,
                recent_delay: float | None = None) -> ControlOutput:
-        """One control period at ``time`` [s]: state (theta1, theta2, theta1', theta2').
+        """One control period at ``time`` [s] for a state sample; return the couples.
 
-        ``setpoint`` [m/s]; ``loop_delay`` [s of sim time] is how far the sim has run past
-        ``time`` when this update's command is sent (None: not measured, the guard is idle);
-        ``recent_delay`` [s], if given, the largest delay of a recent window (the node: the
-        last second of wall time), which must be within HARD_FACTOR times max_loop_delay
-        before coasting ends. Never raises; every couple of the output is finite and within
-        the actuator limits.
+        ``state`` is (theta1, theta2, theta1', theta2'), or the model's 8 values with the tyre
+        (and slip, slip_speed, clearance, clearance_rate; controller_node builds them from
+        joint_states and odom): with 4 the tyre is taken to roll. ``setpoint`` [m/s];
+        ``loop_delay`` [s of sim time] is how far the sim has run past ``time`` when this
+        update's command is sent (None: not measured, the guard is idle); ``recent_delay``
+        [s], if given, the largest delay of a recent window (the node: the last second of wall
+        time), which must be within HARD_FACTOR times max_loop_delay before coasting ends.
+        Never raises; every couple of the output is finite and within the actuator limits.
         """
         o = self.options
         if not math.isfinite(setpoint):
@@ -500,7 +557,8 @@ class SpeedController:
         if not _finite_state(time, state):
             self.invalid_inputs += 1
             self.restart()
-            return self._output(time, setpoint, math.nan, math.nan, 0.0, 0.0, 0.0,
+            self._last_tau = 0.0
+            return self._output(time, setpoint, None, math.nan, 0.0, 0.0, 0.0,
                                 MODE_INVALID, False, loop_delay, False)
         reset, remapped = self._check_continuity(time, state)
         dt = o.period
@@ -508,6 +566,8 @@ class SpeedController:
             self.resets += 1
             self._integral = 0.0
             self._reference = None
+            self.traction.restart()  # the sim's state jumped: its road may be another
+            self._last_tau = 0.0
         elif self._last_time is not None:
             dt = time - self._last_time
         if remapped:
@@ -517,23 +577,36 @@ class SpeedController:
         self._last_rate = state[3]
         self._last_radius = self.params.wheel_radius
         p, veh = self.params, self.vehicle
-        speed = p.wheel_radius * state[3]
+        tyre = read_tyre(state, p.wheel_radius, o.slip_speed_threshold)
+        speed = tyre.speed  # along the road: the speed loop's measure, not R theta2'
         self._last_speed = speed
+        low, high = couple_range(p)
+        self.traction.observe(time, tyre, self._last_tau, o.skid_couple_ratio, (low, high))
+        # The traction reaction's mode, if it acts at this sample.
+        traction = (tyre.state if o.traction_control and tyre.state != ROLLING else '')
 
         self._guard(time, loop_delay, recent_delay, reset)
         if reset:
             self._held = (0.0, 0.0)  # the sim cleared its commands
         if self._coast_start is not None:
-            return self._output(time, setpoint, speed, veh.psi(state[0]), 0.0, 0.0, 0.0,
+            self._last_tau = 0.0
+            return self._output(time, setpoint, tyre, veh.psi(state[0]), 0.0, 0.0, 0.0,
                                 MODE_OUTPACED, reset, loop_delay, remapped)
         if self._late:
+            if traction:
+                # A tyre that does not roll gets no couple, late or not: zero is safe to
+                # apply at any state the sample may be stale for (the supervisor's release).
+                self._last_tau = 0.0
+                return self._output(time, setpoint, tyre, veh.psi(state[0]), 0.0, 0.0, 0.0,
+                                    traction, reset, loop_delay, remapped)
             # Late: a couple computed now, from a stale state, would take effect at a state it
             # was not chosen for. The last one computed from a fresh state was safe to hold.
             self.holds += 1
             relative = state[3] - state[2]
             ce, cb = limit_couples(p, *self._held, veh.engine_speed(state))
             tau = engine_wheel_couple(veh, ce, relative) - (-1.0 if relative < 0.0 else 1.0) * cb
-            return self._output(time, setpoint, speed, veh.psi(state[0]), ce, cb, tau,
+            self._last_tau = tau
+            return self._output(time, setpoint, tyre, veh.psi(state[0]), ce, cb, tau,
                                 MODE_HOLDING, reset, loop_delay, remapped)
 
         pendulum = veh.pendulum(state)
@@ -569,31 +642,46 @@ class SpeedController:
         slosh = k_rate * pendulum.rate
         request = ff + feedback + slosh
 
-        low, high = couple_range(p)
-        if o.supervisor_enabled:
+        # The tyre: in a skid no braking, in a wheel-spin no drive, in flight nothing; after a
+        # slide, the couple that drove it limited. Before the supervisor, which has the last
+        # word on the frame.
+        wanted = self.traction.limit(tyre, request) if o.traction_control else request
+        traction_limited = wanted != request
+        if o.supervisor_enabled and traction != FLIGHT:
             # Within L for a couple held from now, and safe to release (to coast within
             # max_frame_angle) at any moment of the hold.
             bounds = frame_bounds(pendulum, o.planning_angle, (low, high),
                                   coast_limit=o.max_frame_angle)
         else:
+            # (In flight the frame is no pendulum: gravity pulls frame and wheel alike, and a
+            # couple only trades the frame's rate against the wheel's. Zero is the release.)
             bounds = CoupleBounds(low, high)
-        supervised = bounds.clip(request)
-        limited = supervised != request
+        supervised = bounds.clip(wanted)
+        limited = supervised != wanted
         ce, cb, command = allocate(veh, supervised, state)
         saturated = abs(command - supervised) > 1e-9 * max(1.0, abs(supervised))
         self.supervisor_interventions += limited or clamp != 0
         self.saturations += saturated
         self._held = (ce, cb)
+        self._last_tau = command
 
         # Anti-windup (conditional integration): no integration in the direction a limit
-        # (acceleration clamp, supervisor or actuator) stops; the integral stays bounded.
+        # (acceleration clamp, traction, supervisor or actuator) stops; the integral stays
+        # bounded. None while the traction reaction acts (the loop is not in charge).
         stop = clamp or (1 if command < request - 1e-9 else -1 if command > request + 1e-9
                          else 0)
-        if not (stop > 0 and error > 0.0) and not (stop < 0 and error < 0.0):
+        if not traction and not (stop > 0 and error > 0.0) and not (stop < 0 and error < 0.0):
             self._integral += o.speed_ki * error * dt
         self._integral = min(max(self._integral, -o.integral_limit), o.integral_limit)
 
         return ControlOutput(time, setpoint, reference, ref_accel, speed, pendulum.psi, ff,
                              feedback, slosh, request, bounds, command, ce, cb,
-                             limited or clamp != 0, saturated, reset, MODE_CONTROL,
-                             loop_delay, remapped)
+                             limited or clamp != 0, saturated, reset, traction or MODE_CONTROL,
+                             loop_delay, remapped, *_tyre_fields(tyre), traction_limited)
+
+
+def _tyre_fields(tyre: TyreReading | None) -> tuple[float, float, float, str]:
+    """ControlOutput's (wheel_speed, slip_speed, clearance, tyre) of a reading (None: NaN)."""
+    if tyre is None:
+        return math.nan, math.nan, math.nan, 'unknown'
+    return tyre.wheel_speed, tyre.slip_speed, tyre.clearance, tyre.state

@@ -158,9 +158,12 @@ class VehicleConstants:
         and ``drag``).
         """
         c = self.c
-        rolling = c.s * c.weight
-        rolling = math.copysign(rolling, speed) if speed != 0.0 else 0.0
-        return rolling + c.R * c.drag * speed * abs(speed)
+        return self.rolling_couple(speed) + c.R * c.drag * speed * abs(speed)
+
+    def rolling_couple(self, wheel_rate: float) -> float:
+        """Return rolling resistance ``s * (M1 + M2) * g`` [N m] opposing theta2' (0 at rest)."""
+        rolling = self.c.s * self.c.weight
+        return math.copysign(rolling, wheel_rate) if wheel_rate != 0.0 else 0.0
 
     def frame_external(self, speed: float) -> float:
         """C_ext + H [N m]: what the frame balances against gravity in a steady state."""
@@ -176,17 +179,24 @@ class VehicleConstants:
         return self.c.drag_arm * self.c.drag * speed * abs(speed)
 
     def pendulum(self, state: Sequence[float]) -> FramePendulum:
-        """Return the frame's reduced pendulum at a state (theta1, theta2, theta1', theta2')."""
-        th1, _, w1, w2 = state
+        """Return the frame's reduced pendulum at a state (theta1, theta2, theta1', theta2').
+
+        Or the model's 8 values with the tyre: the air drag then acts at the wheel centre's
+        speed along the road ``R theta2' + slip_speed``, rolling resistance opposes theta2'.
+        The pendulum is the rolling tyre's (a sliding or flying tyre changes the frame's
+        coupling to the road; the supervisor's margin does not cover that, see docs/control.md).
+        """
+        th1, w1, w2 = state[0], state[2], state[3]
         c = self.c
+        speed = c.R * w2 + (state[5] if len(state) >= 8 else 0.0)
         phi = c.alpha + th1
         m12 = c.m12c - c.m12s * math.sin(phi)
         det = c.m11 * c.m22 - m12 * m12
         k = (c.m22 + m12) / c.m22
         damping = c.damping * (w2 - w1)
-        c_ext = self.external_couple(c.R * w2)
+        c_ext = self.rolling_couple(w2) + c.R * c.drag * speed * abs(speed)
         velocity_product = c.m12s * math.cos(phi) * w1 * w1
-        drag_moment = self.drag_moment(c.R * w2)
+        drag_moment = self.drag_moment(speed)
         external = k * damping + (m12 / c.m22) * (c_ext - velocity_product) - drag_moment
         coast = k * c.damping * w2 + (m12 / c.m22) * c_ext - drag_moment
         return FramePendulum(self.psi(th1), w1, det / self.m22, k, external,

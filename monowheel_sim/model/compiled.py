@@ -57,12 +57,12 @@ _JITABLE = {
     dynamics: ('brake_limit', 'engine_speed', 'engine_side', 'transmitted', 'relative_on',
                'terms', 'loose_terms', 'rolling_forces', 'slipping', 'wheel_stuck',
                'brake_stuck', 'both_stuck', 'engine_couple', 'held', 'relative_couples',
-               'solved', 'accelerations', 'solve', '_candidate', 'engine_inside',
+               'solved', '_loose_fx', 'accelerations', 'solve', '_candidate', 'engine_inside',
                'engine_mode', '_below', '_engine_candidate', '_engine_at', '_first_consistent',
                'contact_of', 'mode_at', 'mode_with', '_contact_candidate', 'mode_decided',
                'mode_consistent', 'relative_window', 'engine_margin', 'guard'),
-    integrator: ('_rk4', '_rk4_loose', '_margin', '_locate', '_at_limit', '_snap',
-                 '_response', '_kick', 'landing', 'advance_vehicle'),
+    integrator: ('_rk4', '_rk4_rolling', '_rk4_loose', '_margin', '_locate', '_at_limit',
+                 '_snap', '_response', '_kick', 'landing', 'advance_vehicle'),
     actuators: ('limit_values',),
 }
 #: Inlined into their callers by numba itself (measured: the RK4 step then takes ~190 ns
@@ -168,8 +168,8 @@ def cache_dir(fn: Callable[..., Any]) -> Path:
 
     ``$MONOWHEEL_SIM_CACHE_DIR`` or ``$XDG_CACHE_HOME/monowheel_sim`` (default
     ``~/.cache/monowheel_sim``), then ``numba-<digest>`` of the numba version and the source
-    of every module the kernel runs. Delete it at will: the next call compiles again (15 to
-    20 s).
+    of every module the kernel runs. Delete it at will: the next call compiles again (75 s
+    to 3 minutes on a 2-core machine since the kernel holds the tyre's contact model).
     """
     import numba
 

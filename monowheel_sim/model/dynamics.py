@@ -251,8 +251,8 @@ def relative_on(c: Coefficients, ce: float, cb: float) -> bool:
 
 
 def terms(c: Coefficients, th1: float, w1: float, w2: float,
-          te: float) -> tuple[float, float, float, float, float, float]:
-    """Return m12, m21, f1, f2 (without brake and rolling resistance), Fy0 and Fy1.
+          te: float) -> tuple[float, float, float, float, float, float, float, float]:
+    """Return m12, m21, f1, f2 (without brake and rolling resistance), Fy0, Fy1, sin, cos(phi).
 
     ``te`` [N m] is the drivetrain's couple on the wheel (:func:`transmitted`). The normal
     force is Fy = Fy0 + Fy1 * theta1_ddot (linear in the frame acceleration).
@@ -287,17 +287,17 @@ def terms(c: Coefficients, th1: float, w1: float, w2: float,
             # Drag acts on the frame at height h: its moment about the axle, D * (h - R).
             f1 -= c.drag * c.drag_arm * v * abs(v)
         return (m12, m12, f1, f2 + te - d,
-                c.weight + mrho * sphi * w1 * w1, -mrho * cphi)
+                c.weight + mrho * sphi * w1 * w1, -mrho * cphi, sphi, cphi)
     if c.printed:
         # Eq. (20) as printed: its spurious -2 M rho R theta1' theta2' cos(phi), on the right.
         # Eq. (21) as printed: +M rho R sin(phi) theta1'' and no theta1'^2 term.
         return (m12, -m12, f1 + c.spurious * cphi * w1 * w2,
-                te - c.drag * R * v * abs(v) - R * c.slope_force, c.weight, 0.0)
+                te - c.drag * R * v * abs(v) - R * c.slope_force, c.weight, 0.0, sphi, cphi)
     f2 = m12s * cphi * w1 * w1 - c.drag * R * v * abs(v)
     if c.graded:
         f2 -= R * c.slope_force
     # Paper: engine couple on the wheel only; Crr = s * M * g, a constant normal force.
-    return m12, m12, f1, f2 + te, c.weight, 0.0
+    return m12, m12, f1, f2 + te, c.weight, 0.0, sphi, cphi
 
 
 def loose_terms(c: Coefficients, x: State, te: float, sc: int) -> tuple[
@@ -425,7 +425,7 @@ def engine_couple(c: Coefficients, x: Sequence[float], ce: float, mode: Mode) ->
 
 
 def held(c: Coefficients, x: State, cb: float, mode: Mode) -> tuple[
-        float, float, float, float, float, float, float, float, float]:
+        float, float, float, float, float, float, float, float, float, float]:
     """Engine speed held at max_engine_speed: the engine couple is the reaction.
 
     Full variant: theta1'' = theta2'' (the relative rotation is constant), the brake slipping;
@@ -434,7 +434,7 @@ def held(c: Coefficients, x: State, cb: float, mode: Mode) -> tuple[
     sr, sb, sc = mode[0], mode[1], mode[3]
     x0 = x1 = y0 = y1 = 0.0
     if sc == ROLLING:
-        m12, m21, f1, f2, fy0, fy1 = terms(c, x[0], x[2], x[3], 0.0)
+        m12, m21, f1, f2, fy0, fy1, _, _ = terms(c, x[0], x[2], x[3], 0.0)
         m11, m22 = c.m11, c.m22
     else:
         m11, m12, m21, m22, f1, f2, fy0, fy1, x0, x1, y0, y1 = loose_terms(c, x, 0.0, sc)
@@ -451,28 +451,32 @@ def held(c: Coefficients, x: State, cb: float, mode: Mode) -> tuple[
             couple = te / (c.ne * c.eta) if te * sb > 0.0 else te / (c.ne * c.inv_eta)
         else:
             couple = te / c.ne
+        fy = fy0 + fy1 * a
         if sc == ROLLING:
-            return a, a, rr, bslip, limit, couple, 0.0, 0.0, fy0 + fy1 * a
-        return (a, a, rr, bslip, limit, couple, x0 + x1 * a - c.R * a, y0 + y1 * a,
-                fy0 + fy1 * a)
+            fx, _ = rolling_forces(c, x, a, a)
+            return a, a, rr, bslip, limit, couple, 0.0, 0.0, fy, fx
+        return (a, a, rr, bslip, limit, couple, x0 + x1 * a - c.R * a, y0 + y1 * a, fy,
+                _loose_fx(c, sc, fy))
     # Wheel: m21 a1 = f2 + te - rr with the rolling element slipping (sr != 0 at speed).
     a1, _, needed, _, limit = wheel_stuck(c, m11, m21, f1, f2, fy0, fy1, 0.0, cb)
     rr = sr * limit
-    return a1, 0.0, rr, 0.0, limit, (rr - needed) / c.ne, 0.0, 0.0, fy0 + fy1 * a1
+    fx = rolling_forces(c, x, a1, 0.0)[0]
+    return a1, 0.0, rr, 0.0, limit, (rr - needed) / c.ne, 0.0, 0.0, fy0 + fy1 * a1, fx
 
 
 def solve(c: Coefficients, x: State, ce: float, cb: float, mode: Mode) -> tuple[
-        float, float, float, float, float, float, float, float, float]:
+        float, float, float, float, float, float, float, float, float, float]:
     """Accelerations, couples and forces in a given mode (no validation; internal use).
 
     ``ce`` is the requested engine couple and ``cb`` the brake couple after its clamp [N m].
     Returns (theta1_ddot, theta2_ddot, rolling_couple, brake_couple, rolling_limit,
-    engine_couple, slip_acceleration, clearance_acceleration, fy), the couples with the signs
+    engine_couple, slip_acceleration, clearance_acceleration, fy, fx), the couples with the signs
     documented on :class:`Evaluation`. For a stuck element the couple is the reaction that
     keeps its velocity constant; ``rolling_limit`` is the largest rolling couple at this
     instant, s * Fy (plus Cb in the paper variants); ``engine_couple`` is the engine's couple
     Ce after its envelope (in HOLD, the reaction); the slip and clearance accelerations
-    [m/s^2] are 0 while rolling; ``fy`` [N] is the normal force (0 in flight).
+    [m/s^2] are 0 while rolling; ``fy`` and ``fx`` [N] are the normal and the tangential force
+    of the road on the tyre (0 in flight).
     """
     se = mode[2]
     if se == HOLD:
@@ -484,9 +488,9 @@ def solve(c: Coefficients, x: State, ce: float, cb: float, mode: Mode) -> tuple[
         couple = engine_couple(c, x, ce, mode)
         te = transmitted(c, couple, engine_side(c, mode, couple))
     sr, bslip, extra, sb = relative_couples(c, ce, cb, mode)
-    a1, a2, rr, brake, limit, udd, zdd, fy = accelerations(c, x, te, sr, bslip, extra, sb,
-                                                           mode[3])
-    return a1, a2, rr, brake, limit, couple, udd, zdd, fy
+    a1, a2, rr, brake, limit, udd, zdd, fy, fx = accelerations(c, x, te, sr, bslip, extra, sb,
+                                                               mode[3])
+    return a1, a2, rr, brake, limit, couple, udd, zdd, fy, fx
 
 
 def relative_couples(c: Coefficients, ce: float, cb: float,
@@ -519,24 +523,36 @@ def solved(c: Coefficients, m11: float, m12: float, m21: float, m22: float, f1: 
     return both_stuck(c, f1, f2, fy0, extra)
 
 
+def _loose_fx(c: Coefficients, sc: int, fy: float) -> float:
+    """Return the road's tangential force on a sliding (``sc`` +1 or -1) or flying tyre [N]."""
+    return 0.0 if sc == FLIGHT else -c.mu_k * sc * fy
+
+
 def accelerations(c: Coefficients, x: State, te: float, sr: int, bslip: float, extra: float,
                   sb: int, sc: int) -> tuple[float, float, float, float, float, float, float,
-                                             float]:
+                                             float, float]:
     """:func:`solve` for a known drivetrain couple ``te`` on the wheel [N m] (not HOLD).
 
     ``sr``, ``bslip``, ``extra``, ``sb``: :func:`relative_couples`; ``sc`` the contact mode.
     Returns (theta1_ddot, theta2_ddot, rolling_couple, brake_couple, rolling_limit,
-    slip_acceleration, clearance_acceleration, fy).
+    slip_acceleration, clearance_acceleration, fy, fx).
     """
     if sc == ROLLING:
-        m12, m21, f1, f2, fy0, fy1 = terms(c, x[0], x[2], x[3], te)
+        m12, m21, f1, f2, fy0, fy1, sphi, cphi = terms(c, x[0], x[2], x[3], te)
         a1, a2, rr, brake, limit = solved(c, c.m11, m12, m21, c.m22, f1, f2, fy0, fy1, sr,
                                           bslip, extra, sb)
-        return a1, a2, rr, brake, limit, 0.0, 0.0, fy0 + fy1 * a1
+        # rolling_forces' Fx, from the same sine and cosine (the same expression, bit for bit).
+        w1 = x[2]
+        v = c.R * x[3]
+        fx = (c.mass * c.R * a2 - c.mrho * (sphi * a1 + cphi * w1 * w1) + c.drag * v * abs(v)
+              + c.slope_force)
+        return a1, a2, rr, brake, limit, 0.0, 0.0, fy0 + fy1 * a1, fx
     m11, m12, m21, m22, f1, f2, fy0, fy1, x0, x1, y0, y1 = loose_terms(c, x, te, sc)
     a1, a2, rr, brake, limit = solved(c, m11, m12, m21, m22, f1, f2, fy0, fy1, sr, bslip,
                                       extra, sb)
-    return a1, a2, rr, brake, limit, x0 + x1 * a1 - c.R * a2, y0 + y1 * a1, fy0 + fy1 * a1
+    fy = fy0 + fy1 * a1
+    return (a1, a2, rr, brake, limit, x0 + x1 * a1 - c.R * a2, y0 + y1 * a1, fy,
+            _loose_fx(c, sc, fy))
 
 
 def _candidate(k: int) -> int:
@@ -726,7 +742,20 @@ def mode_decided(c: Coefficients, x: State, ce: float, cb: float) -> Mode:
         m = mode_with(c, x, ce, cb, sc)
         if mode_consistent(c, x, ce, cb, m):
             return m
-    return mode  # no consistent mode (degenerate): the state's own
+    # No consistent mode. Just past a located contact event, the contact's own condition is
+    # violated by a hair (Fy = -6e-14 N, say) and the other modes' conditions, accelerations
+    # from rest of order 1e-16 m/s^2, can all fail by rounding: leave the contact as its
+    # forces say (Fy < 0: flight; beyond the friction cone: slide against the friction that
+    # rolling needs). Otherwise (degenerate): the state's own mode.
+    fy, fx = solve(c, x, ce, cb, mode)[8:]
+    if sc0 == ROLLING:
+        if fy < 0.0:
+            return mode_with(c, x, ce, cb, FLIGHT)
+        if c.mu_s * fy - abs(fx) < 0.0:
+            return mode_with(c, x, ce, cb, -1 if fx > 0.0 else 1)
+    elif sc0 != FLIGHT and fy < 0.0:
+        return mode_with(c, x, ce, cb, FLIGHT)
+    return mode
 
 
 def mode_consistent(c: Coefficients, x: State, ce: float, cb: float, mode: Mode) -> bool:
@@ -735,8 +764,9 @@ def mode_consistent(c: Coefficients, x: State, ce: float, cb: float, mode: Mode)
     Consistent: stuck reactions within their limits, elements slipping from rest
     accelerating in their slip direction, the contact within its conditions.
     """
-    a1, a2, rr, brake, limit, couple, udd, zdd, fy = solve(c, x, ce, cb, mode)
-    return guard(c, x, ce, cb, mode, a1, a2, rr, brake, limit, couple, udd, zdd, fy) >= 0.0
+    a1, a2, rr, brake, limit, couple, udd, zdd, fy, fx = solve(c, x, ce, cb, mode)
+    return guard(c, x, ce, cb, mode, a1, a2, rr, brake, limit, couple, udd, zdd, fy,
+                 fx) >= 0.0
 
 
 def relative_window(c: Coefficients, ce: float, cb: float) -> tuple[float, float]:
@@ -793,7 +823,7 @@ def engine_margin(c: Coefficients, x: State, ce: float, mode: Mode, a1: float, a
 
 def guard(c: Coefficients, x: State, ce: float, cb: float, mode: Mode, a1: float, a2: float,
           rr: float, brake: float, rolling_limit: float, couple: float, udd: float,
-          zdd: float, fy: float) -> float:
+          zdd: float, fy: float, fx: float) -> float:
     """Smallest margin of the mode's validity conditions at ``x`` (>= 0: still valid).
 
     Slipping element: its velocity times the slip sign (or, at rest, its acceleration).
@@ -805,7 +835,6 @@ def guard(c: Coefficients, x: State, ce: float, cb: float, mode: Mode, a1: float
     margin = math.inf
     if c.contact:
         if sc == ROLLING:
-            fx, fy = rolling_forces(c, x, a1, a2)
             margin = c.mu_s * fy - abs(fx)
         elif sc == FLIGHT:
             z = x[6]

@@ -56,7 +56,7 @@ from .dynamics import (
     transmitted,
 )
 from .errors import InputError
-from .powertrain import CUT, FREE, HOLD
+from .powertrain import CUT, FREE, HOLD, REV_TOL
 
 __all__ = [
     'MAX_STEP',
@@ -106,45 +106,66 @@ MAX_EVENTS_PER_STEP = 8
 Profile = float | Callable[[float], float]
 
 
+#: A rolling step's friction cone is checked at its end unless its fourth RK4 stage, at the
+#: same instant, finds the tangential force more than this fraction of mu_s * Fy inside the
+#: cone (the stage's state differs from the step's end by O(h^2); the check it spares is a
+#: full solve, a quarter of the step's cost).
+CONE_SCREEN = 0.05
+
+
 def _rk4(c: Coefficients, x: State, ce: float, cb: float, mode: Mode, h: float) -> State:
     """One classical RK4 step of length h in a fixed mode."""
     if mode[3] != ROLLING:
         return _rk4_loose(c, x, ce, cb, mode, h)
+    return _rk4_rolling(c, x, ce, cb, mode, h)[0]
+
+
+def _rk4_rolling(c: Coefficients, x: State, ce: float, cb: float, mode: Mode,
+                 h: float) -> tuple[State, float]:
+    """:func:`_rk4` while the tyre rolls; also the friction cone's screen (>= 0: inside).
+
+    The screen is mu_s Fy - |Fx| - CONE_SCREEN mu_s Fy at the fourth stage where the
+    requested couple acts (FREE), else -1 (the step's end is checked).
+    """
     th1, th2, w1, w2 = x[0], x[1], x[2], x[3]
+    screen = -1.0
     if mode[2] == FREE:
         # The requested couple acts: the drivetrain's and the brake's couples are the same at
         # every stage.
         te = c.ne * ce if not c.lossy else transmitted(c, ce, engine_side(c, mode, ce))
         sr, bslip, extra, sb = relative_couples(c, ce, cb, mode)
-        a1, b1, _, _, _, _, _, _ = accelerations(c, x, te, sr, bslip, extra, sb, ROLLING)
+        a1, b1, _, _, _, _, _, _, _ = accelerations(c, x, te, sr, bslip, extra, sb, ROLLING)
         hh = 0.5 * h
         x2 = (th1 + hh * w1, th2 + hh * w2, w1 + hh * a1, w2 + hh * b1,
               x[4], 0.0, 0.0, 0.0)
-        a2, b2, _, _, _, _, _, _ = accelerations(c, x2, te, sr, bslip, extra, sb, ROLLING)
+        a2, b2, _, _, _, _, _, _, _ = accelerations(c, x2, te, sr, bslip, extra, sb, ROLLING)
         x3 = (th1 + hh * x2[2], th2 + hh * x2[3], w1 + hh * a2, w2 + hh * b2,
               x[4], 0.0, 0.0, 0.0)
-        a3, b3, _, _, _, _, _, _ = accelerations(c, x3, te, sr, bslip, extra, sb, ROLLING)
+        a3, b3, _, _, _, _, _, _, _ = accelerations(c, x3, te, sr, bslip, extra, sb, ROLLING)
         x4 = (th1 + h * x3[2], th2 + h * x3[3], w1 + h * a3, w2 + h * b3,
               x[4], 0.0, 0.0, 0.0)
-        a4, b4, _, _, _, _, _, _ = accelerations(c, x4, te, sr, bslip, extra, sb, ROLLING)
+        a4, b4, _, _, _, _, _, fy4, fx4 = accelerations(c, x4, te, sr, bslip, extra, sb,
+                                                        ROLLING)
+        cone = c.mu_s * fy4
+        screen = cone - abs(fx4) - CONE_SCREEN * cone
     else:
-        a1, b1, _, _, _, _, _, _, _ = solve(c, x, ce, cb, mode)
+        a1, b1, _, _, _, _, _, _, _, _ = solve(c, x, ce, cb, mode)
         hh = 0.5 * h
         x2 = (th1 + hh * w1, th2 + hh * w2, w1 + hh * a1, w2 + hh * b1,
               x[4], 0.0, 0.0, 0.0)
-        a2, b2, _, _, _, _, _, _, _ = solve(c, x2, ce, cb, mode)
+        a2, b2, _, _, _, _, _, _, _, _ = solve(c, x2, ce, cb, mode)
         x3 = (th1 + hh * x2[2], th2 + hh * x2[3], w1 + hh * a2, w2 + hh * b2,
               x[4], 0.0, 0.0, 0.0)
-        a3, b3, _, _, _, _, _, _, _ = solve(c, x3, ce, cb, mode)
+        a3, b3, _, _, _, _, _, _, _, _ = solve(c, x3, ce, cb, mode)
         x4 = (th1 + h * x3[2], th2 + h * x3[3], w1 + h * a3, w2 + h * b3,
               x[4], 0.0, 0.0, 0.0)
-        a4, b4, _, _, _, _, _, _, _ = solve(c, x4, ce, cb, mode)
+        a4, b4, _, _, _, _, _, _, _, _ = solve(c, x4, ce, cb, mode)
     h6 = h / 6.0
     # Rolling: the slip stays what it was, the slip speed and the clearance zero.
-    return (th1 + h6 * (w1 + 2.0 * x2[2] + 2.0 * x3[2] + x4[2]),
-            th2 + h6 * (w2 + 2.0 * x2[3] + 2.0 * x3[3] + x4[3]),
-            w1 + h6 * (a1 + 2.0 * a2 + 2.0 * a3 + a4),
-            w2 + h6 * (b1 + 2.0 * b2 + 2.0 * b3 + b4), x[4], x[5], x[6], x[7])
+    return ((th1 + h6 * (w1 + 2.0 * x2[2] + 2.0 * x3[2] + x4[2]),
+             th2 + h6 * (w2 + 2.0 * x2[3] + 2.0 * x3[3] + x4[3]),
+             w1 + h6 * (a1 + 2.0 * a2 + 2.0 * a3 + a4),
+             w2 + h6 * (b1 + 2.0 * b2 + 2.0 * b3 + b4), x[4], x[5], x[6], x[7]), screen)
 
 
 def _rk4_loose(c: Coefficients, x: State, ce: float, cb: float, mode: Mode,
@@ -155,17 +176,17 @@ def _rk4_loose(c: Coefficients, x: State, ce: float, cb: float, mode: Mode,
     slip_speed', clearance_rate, clearance''); while sliding the clearance stays 0.
     """
     th1, th2, w1, w2, d, u, z, zd = x
-    a1, b1, _, _, _, _, p1, q1, _ = solve(c, x, ce, cb, mode)
+    a1, b1, _, _, _, _, p1, q1, _, _ = solve(c, x, ce, cb, mode)
     hh = 0.5 * h
     x2 = (th1 + hh * w1, th2 + hh * w2, w1 + hh * a1, w2 + hh * b1, d + hh * u, u + hh * p1,
           z + hh * zd, zd + hh * q1)
-    a2, b2, _, _, _, _, p2, q2, _ = solve(c, x2, ce, cb, mode)
+    a2, b2, _, _, _, _, p2, q2, _, _ = solve(c, x2, ce, cb, mode)
     x3 = (th1 + hh * x2[2], th2 + hh * x2[3], w1 + hh * a2, w2 + hh * b2, d + hh * x2[5],
           u + hh * p2, z + hh * x2[7], zd + hh * q2)
-    a3, b3, _, _, _, _, p3, q3, _ = solve(c, x3, ce, cb, mode)
+    a3, b3, _, _, _, _, p3, q3, _, _ = solve(c, x3, ce, cb, mode)
     x4 = (th1 + h * x3[2], th2 + h * x3[3], w1 + h * a3, w2 + h * b3, d + h * x3[5],
           u + h * p3, z + h * x3[7], zd + h * q3)
-    a4, b4, _, _, _, _, p4, q4, _ = solve(c, x4, ce, cb, mode)
+    a4, b4, _, _, _, _, p4, q4, _, _ = solve(c, x4, ce, cb, mode)
     h6 = h / 6.0
     return (th1 + h6 * (w1 + 2.0 * x2[2] + 2.0 * x3[2] + x4[2]),
             th2 + h6 * (w2 + 2.0 * x2[3] + 2.0 * x3[3] + x4[3]),
@@ -177,14 +198,21 @@ def _rk4_loose(c: Coefficients, x: State, ce: float, cb: float, mode: Mode,
             zd + h6 * (q1 + 2.0 * q2 + 2.0 * q3 + q4))
 
 
-def _margin(c: Coefficients, x: State, ce: float, cb: float, mode: Mode) -> float:
+def _margin(c: Coefficients, x: State, ce: float, cb: float, mode: Mode,
+            screened: bool) -> float:
+    """Return the mode's margin at ``x`` (:func:`~.dynamics.guard`); ``screened``: cone holds."""
     if (mode[0] != 0 and mode[1] != 0 and mode[2] != HOLD and x[3] != 0.0
-            and x[3] != x[2] and (not c.contact or (mode[3] == FLIGHT and x[6] != 0.0))):
+            and x[3] != x[2] and (not c.contact or screened
+                                  or (mode[3] == FLIGHT and x[6] != 0.0))):
         # Only slipping elements away from rest, an engine mode that needs no reaction and no
-        # contact condition that needs the forces: the margins are velocities and distances.
-        return guard(c, x, ce, cb, mode, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-    a1, a2, rr, brake, limit, couple, udd, zdd, fy = solve(c, x, ce, cb, mode)
-    return guard(c, x, ce, cb, mode, a1, a2, rr, brake, limit, couple, udd, zdd, fy)
+        # contact condition that needs the forces: the margins are velocities and distances,
+        # except within REV_TOL of max_engine_speed, where the engine's is its acceleration
+        # (engine_margin; with zeros there, the margin would differ from the solved one).
+        w = abs(c.ne * (x[3] - x[2]) if c.full else c.ne * x[3])
+        if not c.limited or ce == 0.0 or abs(c.wmax - w) > REV_TOL * c.wmax:
+            return guard(c, x, ce, cb, mode, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    a1, a2, rr, brake, limit, couple, udd, zdd, fy, fx = solve(c, x, ce, cb, mode)
+    return guard(c, x, ce, cb, mode, a1, a2, rr, brake, limit, couple, udd, zdd, fy, fx)
 
 
 def _locate(c: Coefficients, x: State, ce: float, cb: float, mode: Mode, g_lo: float,
@@ -204,7 +232,7 @@ def _locate(c: Coefficients, x: State, ce: float, cb: float, mode: Mode, g_lo: f
         mid = lo + (hi - lo) * (g_lo / denom) if denom > 0.0 else 0.5 * (lo + hi)
         if not lo < mid < hi:
             mid = 0.5 * (lo + hi)
-        g_mid = _margin(c, _rk4(c, x, ce, cb, mode, mid), ce, cb, mode)
+        g_mid = _margin(c, _rk4(c, x, ce, cb, mode, mid), ce, cb, mode, False)
         if g_mid >= 0.0:
             lo, g_lo = mid, g_mid
             if side == -1:
@@ -238,7 +266,9 @@ def _snap(c: Coefficients, x: State, ce: float, mode: Mode) -> State:
     sr, sb, se, sc = mode
     if c.contact and sc != ROLLING:
         if sc == FLIGHT:
-            if z < 0.0:
+            if z < 0.0 or (z == 0.0 and zd < 0.0):
+                # (The located instant can put the clearance exactly on 0 while it falls:
+                # the flight's margin is then the rate, and the tyre has reached the road.)
                 return landing(c, (th1, th2, w1, w2, d, u, 0.0, zd))
         elif sc * u < 0.0:
             u = 0.0
@@ -388,24 +418,36 @@ def advance_vehicle(c: Coefficients, x: State, ce: float, cb: float, dt: float,
         decide = True
     left = dt
     for _ in range(MAX_EVENTS_PER_STEP):
+        decided = decide
         mode = mode_decided(c, x, ce, cb) if decide else mode_at(c, x, ce, cb)
         decide = True  # after an event, every mode is decided again
-        x_end = _rk4(c, x, ce, cb, mode, left)
+        if mode[3] == ROLLING:
+            x_end, screen = _rk4_rolling(c, x, ce, cb, mode, left)
+        else:
+            x_end, screen = _rk4_loose(c, x, ce, cb, mode, left), -1.0
         if mode[2] == HOLD and c.full:
             # Held: the relative rotation is constant; remove the rounding of the sum.
             x_end = _at_limit(c, x_end, mode[1])
-        g_end = _margin(c, x_end, ce, cb, mode)
+        g_end = _margin(c, x_end, ce, cb, mode, screen >= 0.0)
         if g_end >= 0.0:
             return x_end
-        g_start = _margin(c, x, ce, cb, mode)
+        g_start = _margin(c, x, ce, cb, mode, False)
         if g_start < 0.0:
+            if not decided:
+                continue  # the step before ended on an event: decide the mode, then step
             return x_end  # no consistent mode at the start (degenerate): nothing to locate
         h = _locate(c, x, ce, cb, mode, g_start, left, g_end)
         x = _snap(c, _rk4(c, x, ce, cb, mode, h), ce, mode)
         left -= h
         if left <= 1e-15 * dt:
             return x
-    return _rk4(c, x, ce, cb, mode_decided(c, x, ce, cb), left)
+    x = _rk4(c, x, ce, cb, mode_decided(c, x, ce, cb), left)
+    if x[6] < 0.0:
+        # The rest of the step went unchecked (a cascade of events: a tyre landing and lifting
+        # off ever sooner, say) and took the tyre below the road: it is on the road, landing
+        # (the next step's start).
+        return x[0], x[1], x[2], x[3], x[4], x[5], 0.0, x[7]
+    return x
 
 
 @dataclass(frozen=True)

@@ -249,7 +249,7 @@ class MonowheelModel:
         """
         c = self.c if apply_limits else self.free
         x, ce, cb, mode = self._at(c, state, engine_torque, brake_torque)
-        a1, a2, rr, brake, _, couple, udd, zdd, fy = solve(c, x, ce, cb, mode)
+        a1, a2, rr, brake, _, couple, udd, zdd, fy, _ = solve(c, x, ce, cb, mode)
         w1, w2 = x[2], x[3]
         fx, fy = self._contact(x, mode[3], a1, a2, fy)
         omega = engine_speed(c, x)
@@ -385,7 +385,7 @@ class MonowheelModel:
     # ------------------------------------------------------------------ the equations
 
     def solve(self, x: State, ce: float, cb: float, mode: Mode) -> tuple[
-            float, float, float, float, float, float, float, float, float]:
+            float, float, float, float, float, float, float, float, float, float]:
         """Accelerations and couples in a given mode (no validation; see :func:`solve`)."""
         return solve(self.c, x, ce, cb, mode)
 

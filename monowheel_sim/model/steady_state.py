@@ -16,32 +16,40 @@
 Steady cruise means theta1 constant and theta2_dot = omega constant (v = R * omega > 0). Then
 all accelerations and the velocity product vanish and the equations of motion reduce to
 
-* wheel:  te = c * omega + C_ext,        C_ext = s * Fy + R * D
-* frame:  M1 * g * rho1 * cos(phi) = te - c * omega + D * (h - R) = s * Fy + h * D
+* wheel:  te = c * omega + C_ext,        C_ext = s * Fy + R * D + R * M * g * sin(gamma)
+* frame:  M1 * g * rho1 * cos(phi - gamma) = te - c * omega + D * (h - R)
+                                           = s * Fy + h * D + R * M * g * sin(gamma)
 
 (full model) with the drivetrain's couple te = eta * ne * Ce (forward drive), the drag
-D = k*S * v^2 acting at height h (``drag_height``) and Fy = (M1 + M2) * g. The bearing damping
-is internal: it costs engine couple but cancels out of the frame's balance. So the cruise couple
-does not depend on h, and the tilt does: the frame tilts forward by asin((s Fy + h D) / (M1 g
-rho1)) (theta1 < 0 for alpha = pi/2). In the paper variants the frame feels no reaction and
-eq. (23) gives cos(phi) = 0: the CoG stays straight below O, an artefact of the missing
-reaction couple.
+D = k*S * v^2 acting at height h (``drag_height``), the road grade gamma (``road_grade``,
+rising forward) and Fy = (M1 + M2) * g * cos(gamma). The bearing damping is internal: it costs
+engine couple but cancels out of the frame's balance. So the cruise couple does not depend on
+h, and the tilt does: the frame tilts forward from hanging by asin((s Fy + h D + R M g
+sin(gamma)) / (M1 g rho1)) (theta1 < gamma for alpha = pi/2). In the paper variants the frame
+feels no reaction and eq. (23) gives cos(phi - gamma) = 0: the CoG stays straight below O, an
+artefact of the missing reaction couple.
+
+The frame can give at most M1 g rho1, with its CoG level with the axle: that caps the grade a
+monowheel climbs (:func:`climbing_grade`) or stands on (:func:`standstill_grade`), together
+with the engine's envelope, the brake and the tyre's friction.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 import math
+from typing import Literal
 
 from scipy.optimize import brentq
 
 from .dynamics import VARIANTS, Variant
 from .monowheel import MonowheelModel
 from .params import MonowheelParams
-from .powertrain import curve_value
+from .powertrain import braking_bound, curve_value, drive_bound
 
-__all__ = ['ConstantSpeedLimit', 'CruiseState', 'OverturnLimit', 'constant_speed_limit', 'cruise',
-           'overturn_limit', 'paper_min_cruise_torque', 'top_speed']
+__all__ = ['ConstantSpeedLimit', 'CruiseState', 'Gradeability', 'Holder', 'OverturnLimit',
+           'climbing_grade', 'constant_speed_limit', 'cruise', 'overturn_limit',
+           'paper_min_cruise_torque', 'standstill_grade', 'top_speed']
 
 
 def paper_min_cruise_torque(params: MonowheelParams) -> float:
@@ -52,11 +60,12 @@ def paper_min_cruise_torque(params: MonowheelParams) -> float:
 
 @dataclass(frozen=True)
 class CruiseState:
-    """A steady cruise.
+    """A steady cruise (on the vehicle's ``road_grade`` gamma: a steady climb if gamma > 0).
 
-    Speed [m/s], engine couple [N m], frame angle theta1 [rad], the external resisting couple
-    on the wheel C_ext = s Fy + R D [N m], normal force [N], engine speed [rad/s] and engine
-    power [W], and ``frame_couple`` = s Fy + h D [N m], what the frame's tilt balances.
+    Speed [m/s], engine couple [N m], frame angle theta1 [rad] (from the road normal), the
+    external resisting couple on the wheel C_ext = s Fy + R D + R M g sin(gamma) [N m], normal
+    force Fy = M g cos(gamma) [N], engine speed [rad/s] and engine power [W], and
+    ``frame_couple`` = s Fy + h D + R M g sin(gamma) [N m], what the frame's tilt balances.
     """
 
     speed: float
@@ -72,9 +81,12 @@ class CruiseState:
 def cruise(params: MonowheelParams, speed: float, variant: Variant = 'full') -> CruiseState:
     """Steady cruise at ``speed`` [m/s] (>= 0). Raises ValueError if the frame cannot hold it.
 
-    The frame can balance at most s Fy + h D = M1 g rho1 (CoG level with O); beyond that no
-    steady cruise exists (the frame swings over the top). The engine's limits are not checked
-    here (:func:`top_speed` does). The ``printed`` variant's errors vanish at steady state: its
+    On the vehicle's ``road_grade`` (a steady climb up a positive grade, a steady descent with
+    drive down a negative one, as long as the frame balances a couple >= 0 forward). The frame
+    can balance at most s Fy + h D + R M g sin(gamma) = M1 g rho1 (CoG level with O); beyond
+    that no steady cruise exists (the frame swings over the top). The engine's limits and the
+    tyre's friction are not checked here (:func:`top_speed` checks the engine's,
+    :func:`climbing_grade` both). The ``printed`` variant's errors vanish at steady state: its
     cruise is the ``paper`` variant's.
     """
     if not (math.isfinite(speed) and speed >= 0.0):
@@ -88,21 +100,36 @@ def cruise(params: MonowheelParams, speed: float, variant: Variant = 'full') -> 
     fy = p.total_mass * p.gravity
     drag = p.air_drag_coefficient * speed * speed
     c_ext = p.rolling_resistance_length * fy + p.wheel_radius * drag
+    slope = 0.0
+    if p.road_grade != 0.0:  # (on the flat: the very operations of the flat formulas)
+        fy = p.total_mass * p.gravity * math.cos(p.road_grade)
+        slope = p.wheel_radius * p.total_mass * p.gravity * math.sin(p.road_grade)
+        c_ext = p.rolling_resistance_length * fy + p.wheel_radius * drag + slope
     ne = p.engine_ratio
     if variant == 'full':
-        frame = p.rolling_resistance_length * fy + p.effective_drag_height * drag
+        frame = p.rolling_resistance_length * fy + p.effective_drag_height * drag + slope
+        if frame < -p.pendulum_moment:
+            msg = (f'speed: {speed!r} m/s on road_grade {p.road_grade!r} rad needs the frame to '
+                   f'balance {frame:.6g} N m, beyond its pendulum moment M1*g*rho1 = '
+                   f'{p.pendulum_moment:.6g} N m backward')
+            raise ValueError(msg)
         if frame > p.pendulum_moment:
             msg = (f'speed: {speed!r} m/s needs the frame to balance {frame:.6g} N m, above its '
                    f'pendulum moment M1*g*rho1 = {p.pendulum_moment:.6g} N m')
             raise ValueError(msg)
-        # Forward drive: the wheel gets eta * ne * Ce.
-        ce = (c_ext + p.bearing_damping * omega) / (ne * p.drivetrain_efficiency)
+        # Forward drive: the wheel gets eta * ne * Ce; engine braking down a grade (the wheel
+        # drives the engine): ne * Ce / eta.
+        te = c_ext + p.bearing_damping * omega
+        ce = (te / (ne * p.drivetrain_efficiency) if te >= 0.0
+              else te * p.drivetrain_efficiency / ne)
         phi = math.acos(frame / p.pendulum_moment)
     else:
         frame = c_ext
         ce = c_ext / ne
         phi = 0.5 * math.pi
     theta1 = phi - p.body_cog_angle
+    if p.road_grade != 0.0:
+        theta1 += p.road_grade  # phi - gamma from the road normal
     engine_speed = ne * omega
     return CruiseState(speed, ce, theta1, c_ext, fy, engine_speed, ce * engine_speed, frame)
 
@@ -112,7 +139,9 @@ def top_speed(params: MonowheelParams, variant: Variant = 'full') -> float:
 
     The limits are the engine's torque, power and torque-speed table, the rev limiter
     (max_engine_speed: the top speed is at most max_engine_speed * R / ne) and, in the full
-    model, the frame's pendulum moment.
+    model, the frame's pendulum moment; on the vehicle's ``road_grade`` (:func:`cruise`). Down
+    a grade, where a slow steady descent takes engine braking, only the drive limits are
+    checked.
     """
     e = params.envelope
     v_rev = e.wmax * params.wheel_radius / params.engine_ratio
@@ -215,3 +244,143 @@ def constant_speed_limit(params: MonowheelParams, speed: float = 0.0) -> Constan
     te = (p.pendulum_moment + p.bearing_damping * speed / p.wheel_radius
           - drag * (p.effective_drag_height - p.wheel_radius))
     return ConstantSpeedLimit(speed, te / (p.engine_ratio * p.drivetrain_efficiency), te)
+
+
+#: What holds frame and wheel together at standstill: the brake, or the engine (its couple
+#: and the drivetrain's friction, relative rotation stopped).
+Holder = Literal['brake', 'engine']
+#: What sets a grade limit (see :class:`Gradeability`).
+Mechanism = Literal['pendulum', 'engine', 'brake', 'friction']
+
+
+@dataclass(frozen=True)
+class Gradeability:
+    """The steepest road grade on which the vehicle stands still, or climbs at a steady speed.
+
+    ``speed`` [m/s] and ``moving``: standing still (speed 0, ``moving`` false) or a steady climb
+    at ``speed`` (0 with ``moving`` true: the limit of a crawl, rolling resistance against the
+    motion). ``grade`` [rad] is the least of three limits, each the grade at which one
+    mechanism is used up; ``mechanism`` names it:
+
+    * ``pendulum`` [rad]: the frame's balance needs its whole pendulum moment M1 g rho1, its
+      CoG level with the axle;
+    * ``actuator`` [rad]: the couple between frame and wheel needs all that ``actuator_name``
+      gives: ``'engine'`` climbing, its envelope at this engine speed (torque, power, table)
+      through the drivetrain (eta * ne); standing still, ``'brake'`` (max_brake_torque) or
+      ``'engine'`` (the largest couple its drivetrain's friction holds back, ne * B(0) / eta);
+    * ``friction`` [rad]: the tyre needs |Fx| = mu_s * Fy.
+
+    ``math.inf``: that mechanism sets no limit short of a vertical road; a negative value: it
+    needs a downhill grade. Grades are in rad, positive rising forward, as ``road_grade``
+    (whose range, [-1, 1] rad, is the model's).
+    """
+
+    speed: float
+    moving: bool
+    grade: float
+    mechanism: Mechanism
+    pendulum: float
+    actuator: float
+    friction: float
+    actuator_name: Holder
+
+
+def _steepest(a: float, b: float, c0: float, k: float) -> float:
+    """Return the grade gamma [rad] at which a sin(gamma) + b cos(gamma) + c0 reaches k.
+
+    ``a`` > 0: the root on the rising branch, gamma = asin((k - c0) / r) - atan2(b, a) with
+    r = hypot(a, b); ``math.inf`` if the left side stays below k up to a vertical road,
+    ``-math.inf`` if it exceeds k even down a vertical one.
+    """
+    r = math.hypot(a, b)
+    q = (k - c0) / r
+    if q <= -1.0:
+        return -math.inf
+    gamma = math.inf if q >= 1.0 else math.asin(q) - math.atan2(b, a)
+    if gamma >= 0.5 * math.pi:
+        return math.inf
+    return max(gamma, -0.5 * math.pi)
+
+
+def _least(pendulum: float, actuator: float, friction: float,
+           actuator_name: Holder) -> tuple[float, Mechanism]:
+    grade = pendulum
+    mechanism: Mechanism = 'pendulum'
+    if actuator < grade:
+        grade, mechanism = actuator, actuator_name
+    if friction < grade:
+        grade, mechanism = friction, 'friction'
+    return grade, mechanism
+
+
+def standstill_grade(params: MonowheelParams, holder: Holder = 'brake') -> Gradeability:
+    """Return the steepest grade on which the vehicle stands still, held by ``holder``.
+
+    A closed form.
+
+    At rest frame and wheel are held together (brake, or engine couple and drivetrain
+    friction), the vehicle is a rigid body, and rolling resistance is a stuck reaction of up
+    to s * Fy (:mod:`.dynamics`). The wheel balances when the frame's moment, M1 g rho1
+    cos(phi - gamma), lies within R M g sin(gamma) +- s M g cos(gamma); the holder carries that
+    moment, the tyre Fx = M g sin(gamma) with Fy = M g cos(gamma). So:
+
+    * pendulum: R M g sin(gamma) - s M g cos(gamma) = M1 g rho1 (the frame level);
+    * holder: the same with max_brake_torque, or ne * B(0) / eta for the engine (B(0) the
+      engine-braking bound at rest: the drivetrain's friction holds the engine back up to
+      ne * Ce / eta);
+    * friction: tan(gamma) = mu_s.
+
+    The equilibrium at the limit is the frame level: marginal (a saddle-node). Reaching it
+    needs a gentle approach; a vehicle arriving with speed swings past it.
+    """
+    p = params
+    weight = p.total_mass * p.gravity
+    a, b = p.wheel_radius * weight, -p.rolling_resistance_length * weight
+    pendulum = _steepest(a, b, 0.0, p.pendulum_moment)
+    if holder == 'brake':
+        capacity = p.max_brake_torque
+    elif holder == 'engine':
+        capacity = p.engine_ratio * braking_bound(p.envelope, 0.0) / p.drivetrain_efficiency
+    else:
+        msg = f"holder: must be 'brake' or 'engine', got {holder!r}"
+        raise ValueError(msg)
+    actuator = _steepest(a, b, 0.0, capacity)
+    friction = _steepest(weight, -p.friction_coefficient * weight, 0.0, 0.0)
+    grade, mechanism = _least(pendulum, actuator, friction, holder)
+    return Gradeability(0.0, False, grade, mechanism, pendulum, actuator, friction, holder)
+
+
+def climbing_grade(params: MonowheelParams, speed: float) -> Gradeability:
+    """Return the steepest grade the vehicle climbs at a steady ``speed`` [m/s] (closed form).
+
+    With v = ``speed``, omega = v / R, drag D = k*S v^2 at height h and Fy = M g cos(gamma),
+    the steady climb (:func:`cruise`) needs
+
+    * pendulum: s Fy + h D + R M g sin(gamma) = M1 g rho1 (the frame level);
+    * engine: s Fy + R D + R M g sin(gamma) + c omega = eta ne D_e(ne omega), D_e the drive
+      bound of the envelope (torque, power, table) at the engine speed;
+    * friction: M g sin(gamma) + D = mu_s Fy.
+
+    Speed 0 is the limit of a crawl: rolling resistance opposes the motion (a start from rest
+    needs as much). Raises ValueError above the rev limiter's speed, where the engine gives
+    no drive.
+    """
+    p = params
+    if not (math.isfinite(speed) and speed >= 0.0):
+        msg = f'speed: must be finite and >= 0 m/s, got {speed!r}'
+        raise ValueError(msg)
+    omega = speed / p.wheel_radius
+    w = p.engine_ratio * omega
+    if w > p.max_engine_speed:
+        msg = (f'speed: {speed!r} m/s turns the engine at {w:.6g} rad/s, above max_engine_speed '
+               f'({p.max_engine_speed:.6g} rad/s): no drive there')
+        raise ValueError(msg)
+    weight = p.total_mass * p.gravity
+    drag = p.air_drag_coefficient * speed * speed
+    a, b = p.wheel_radius * weight, p.rolling_resistance_length * weight
+    pendulum = _steepest(a, b, p.effective_drag_height * drag, p.pendulum_moment)
+    drive = p.drivetrain_efficiency * p.engine_ratio * drive_bound(p.envelope, w)
+    actuator = _steepest(a, b, p.wheel_radius * drag + p.bearing_damping * omega, drive)
+    friction = _steepest(weight, -p.friction_coefficient * weight, drag, 0.0)
+    grade, mechanism = _least(pendulum, actuator, friction, 'engine')
+    return Gradeability(speed, True, grade, mechanism, pendulum, actuator, friction, 'engine')

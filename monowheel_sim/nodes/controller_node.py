@@ -15,11 +15,20 @@
 
 ``ros2 run monowheel_sim controller_node`` (or the venv's ``controller_node`` script). It
 subscribes ``cmd_vel`` (geometry_msgs/Twist, or TwistStamped with ``use_stamped_cmd_vel``;
-``linear.x`` is the speed set-point [m/s], the rest is ignored) and ``joint_states`` (the sim's
-``frame_joint`` / ``wheel_joint``), and publishes ``cmd_torque`` (engine couple Ce [N m],
-forward positive) and ``cmd_brake`` (brake couple Cb >= 0 [N m]) ``control_rate_hz`` times per
-second of sim time. The control law is :class:`monowheel_sim.control.SpeedController`
+``linear.x`` is the speed set-point [m/s], the rest is ignored), ``joint_states`` (the sim's
+``frame_joint`` / ``wheel_joint``) and ``odom`` (the wheel centre's position, speed and height
+along and above the road), and publishes ``cmd_torque`` (engine couple Ce [N m], forward
+positive) and ``cmd_brake`` (brake couple Cb >= 0 [N m]) ``control_rate_hz`` times per second
+of sim time. The control law is :class:`monowheel_sim.control.SpeedController`
 (``docs/control.md``).
+
+The tyre: each update pairs its ``joint_states`` sample with the ``odom`` sample of the same
+stamp (the sim publishes both at each publish boundary) into the model's 8-value state, so that
+the controller sees the tyre slide (odom's speed against ``R * wheel rate``) or lift off
+(odom's height above ``R``) and reacts (:mod:`monowheel_sim.control.traction`). While odom
+samples come, an update waits for its own (at most :data:`ODOM_WAIT_S` of wall time since the
+last one came, and at the latest until the next state comes); without one the tyre is taken to
+roll, and ``odom_missing_total`` counts it. odom is read raw (:func:`cdr_odometry`).
 
 Time: the loop is clocked by the stamps of ``joint_states`` (sim time), not by a wall-clock
 timer, and needs no ``use_sim_time``. A second, keep-last-1 reader of ``joint_states`` gives
@@ -51,6 +60,7 @@ from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import Twist, TwistStamped
+from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import ParameterEvent, ParameterType, SetParametersResult
 from rcl_interfaces.srv import GetParameters
 from rclpy.clock import Clock, ClockType
@@ -65,8 +75,9 @@ from std_srvs.srv import Trigger
 from ..config import SIM_NODE_OPTION_NAMES
 from ..config.controller import CONTROLLER_OPTION_NAMES, CONTROLLER_OPTIONS, ControllerOptions
 from ..control import ControlOutput, SetpointTimeout, SpeedController
-from ..control.controller import MODE_CONTROL, MODE_OUTPACED
+from ..control.controller import MODE_CONTROL, MODE_OUTPACED, TRACTION_MODES
 from ..control.timing import STUCK_RATE, CommandLag, LoopDelayMeter
+from ..control.traction import ROLLING
 from ..model import PARAMETER_NAMES, MonowheelParams, ParameterError
 from . import messages
 from .interfaces import (
@@ -82,10 +93,15 @@ from .interfaces import (
 from .parameters import NodeParameters
 from .runner import spin_node
 
-__all__ = ['ControllerNode', 'cdr_stamp', 'main', 'resolve_node_name']
+__all__ = ['ControllerNode', 'cdr_odometry', 'cdr_stamp', 'main', 'resolve_node_name']
 
 #: setpoint_sync: the stamped set-points kept while no state uses them (10 s at 100 Hz).
 SYNC_SETPOINTS_KEPT = 1000
+#: odom samples kept to pair with joint_states by stamp (0.5 s of sim time at 100 Hz).
+ODOM_KEPT = 50
+#: While odom samples come (the last within this much wall time [s]), an update waits for the
+#: one stamped like its state; after that it runs without (the tyre taken to roll).
+ODOM_WAIT_S = 0.1
 
 DIAGNOSTICS_PERIOD_S = 1.0
 #: No joint_states for this long (wall time) turns the diagnostics WARN.
@@ -108,6 +124,36 @@ def cdr_stamp(data: bytes) -> float | None:
         return None
     sec, nanosec = struct.unpack_from('<iI' if data[1] == 1 else '>iI', data, 4)
     return sec + nanosec * 1e-9
+
+
+def cdr_odometry(data: bytes) -> tuple[int, float, float, float, float] | None:
+    """Return (stamp [ns], x [m], x' [m/s], z [m], z' [m/s]) of a serialized nav_msgs/Odometry.
+
+    The pose's position x and z and the twist's linear x and z, read from the CDR without
+    deserialising the message (with its two covariances that costs 3.5 times a JointState's,
+    135 against 38 us; this 1.5 us, measured 2026-12-22). CDR: the 4-byte encapsulation
+    header, then the header (stamp: int32, uint32; frame_id: uint32 length with the NUL, the
+    bytes), the child_frame_id (4-aligned length, bytes), the pose (position and orientation:
+    7 doubles, 8-aligned; covariance: 36 doubles) and the twist (linear, angular: 6 doubles;
+    covariance), alignment counted from the end of the encapsulation header. None if it does
+    not parse.
+    """
+    if len(data) < 16 or data[0] != 0 or data[1] not in (0, 1):
+        return None
+    end = '<' if data[1] == 1 else '>'
+    try:
+        sec, nanosec, length = struct.unpack_from(end + 'iII', data, 4)
+        offset = 16 + length  # the frame_id's bytes end here
+        offset += -(offset - 4) % 4
+        (length,) = struct.unpack_from(end + 'I', data, offset)
+        offset += 4 + length
+        offset += -(offset - 4) % 8
+        x, _, z = struct.unpack_from(end + '3d', data, offset)
+        offset += 8 * (7 + 36)
+        xd, _, zd = struct.unpack_from(end + '3d', data, offset)
+    except struct.error:
+        return None
+    return sec * 1_000_000_000 + nanosec, x, xd, z, zd
 
 
 def resolve_node_name(name: str, namespace: str) -> str:
@@ -152,12 +198,20 @@ class ControllerNode(Node):
         #: (at most SYNC_SETPOINTS_KEPT: a source that runs ahead of the states cannot fill the
         #: memory), and the update that waits for one stamped at or after its state.
         self._stamped: deque[tuple[float, float]] = deque(maxlen=SYNC_SETPOINTS_KEPT)
-        self._deferred: tuple[JointState, tuple[float, float, float, float], float] | None = None
+        #: The update that waits (for its set-point, for its odom sample): the state's
+        #: message, its 4 joint values, its stamp [s] and [ns].
+        self._deferred: tuple[JointState, tuple[float, float, float, float], float,
+                              int] | None = None
+        #: odom samples by stamp [ns]: (x [m], x' [m/s], z [m], z' [m/s]), oldest first.
+        self._odom: dict[int, tuple[float, float, float, float]] = {}
+        self._odom_wall: float | None = None  # wall time the last odom sample came [s]
+        self._odom_missing = 0
         self._last: ControlOutput | None = None
         self._stamp_ns = 0
         self._updates = 0
         self._rejected = 0
-        self._window = (0, 0, 0, 0)  # updates, interventions, saturations, outpaced
+        #: updates, interventions, saturations, outpaced, skids, wheel-spins, flights
+        self._window = (0, 0, 0, 0, 0, 0, 0)
         self._delay_max = 0.0  # largest loop delay since the last report [s]
 
         # The vehicle source (follow_vehicle): its values, what is known, the query in flight.
@@ -185,6 +239,10 @@ class ControllerNode(Node):
                                      QOS_COMMAND)
         else:
             self.create_subscription(Twist, 'cmd_vel', self._on_cmd_vel, QOS_COMMAND)
+        # Before the states' reader: with both ready, the executor takes the odom sample of a
+        # state before the next state (creation order), so that an update finds its own.
+        # Raw: four values are read from the serialized bytes.
+        self.create_subscription(Odometry, 'odom', self._on_odom, QOS_STATE, raw=True)
         self.create_subscription(JointState, 'joint_states', self._on_state, QOS_STATE)
         self.create_subscription(ParameterEvent, '/parameter_events', self._on_parameter_event,
                                  qos_profile_parameter_events)
@@ -196,6 +254,8 @@ class ControllerNode(Node):
 
         self.create_timer(DIAGNOSTICS_PERIOD_S, self._publish_diagnostics, clock=self._steady)
         self.create_timer(VEHICLE_POLL_S, self._poll_vehicle, clock=self._steady)
+        # An update waiting for an odom sample that does not come runs after ODOM_WAIT_S.
+        self.create_timer(0.5 * ODOM_WAIT_S, self._run_deferred, clock=self._steady)
         o = self._options
         self.get_logger().info(
             f'speed control at {o.control_rate_hz:g} Hz of sim time, supervisor '
@@ -384,17 +444,62 @@ class ControllerNode(Node):
         self._run_deferred()
 
     def _run_deferred(self) -> None:
-        """setpoint_sync: run the waiting update once a set-point stamped at or after it came."""
-        if self._deferred is None or not self._stamped or self._stamped[-1][0] < self._deferred[2]:
+        """Run the waiting update once what it waits for came.
+
+        setpoint_sync: a set-point stamped at or after its state. While odom samples come
+        (one within ODOM_WAIT_S of wall time): the odom sample stamped like its state.
+        """
+        if self._deferred is None:
             return
-        msg, state, t = self._deferred
+        msg, joints, t, ns = self._deferred
+        if self._options.setpoint_sync and (not self._stamped or self._stamped[-1][0] < t):
+            return
+        odom = self._odom.get(ns)
+        now = time.monotonic()
+        if (odom is None and self._odom_wall is not None
+                and now - self._odom_wall < ODOM_WAIT_S):
+            return
         self._deferred = None
-        value = None
-        while self._stamped and self._stamped[0][0] <= t:
-            value = self._stamped.popleft()[1]
-        if value is not None:
-            self._watchdog.receive(value, t, time.monotonic())
-        self._update(msg, state, t)
+        if self._options.setpoint_sync:
+            value = None
+            while self._stamped and self._stamped[0][0] <= t:
+                value = self._stamped.popleft()[1]
+            if value is not None:
+                self._watchdog.receive(value, t, now)
+        if odom is None:
+            self._odom_missing += 1
+            self._update(msg, joints, t)
+        else:
+            self._update(msg, self._tyre_state(joints, odom), t)
+
+    def _tyre_state(self, joints: tuple[float, float, float, float],
+                    odom: tuple[float, float, float, float]) -> tuple[float, ...]:
+        """Return the model's 8-value state from the joints and the odom sample of their stamp.
+
+        slip = x - R theta2, slip_speed = x' - R theta2', clearance = z - R, its rate z', with
+        the wheel radius R the controller uses (the sim's, with follow_vehicle).
+        """
+        th1, th2, w1, w2 = joints
+        x, xd, z, zd = odom
+        radius = self._controller.params.wheel_radius
+        return (th1, th2, w1, w2, x - radius * th2, xd - radius * w2, z - radius, zd)
+
+    def _on_odom(self, data: bytes) -> None:
+        parsed = cdr_odometry(data)
+        if parsed is None or not all(math.isfinite(x) for x in parsed[1:]):
+            self._rejected += 1
+            self.get_logger().warning('odom that does not parse or has non-finite values: '
+                                      'ignored', throttle_duration_sec=1.0)
+            return
+        ns, x, xd, z, zd = parsed
+        sample = (x, xd, z, zd)
+        if self._odom and ns < next(reversed(self._odom)):
+            self._odom.clear()  # the sim's time went back (a restart): start anew
+        self._odom[ns] = sample
+        while len(self._odom) > ODOM_KEPT:
+            del self._odom[next(iter(self._odom))]
+        self._odom_wall = time.monotonic()
+        self._run_deferred()
 
     def _on_newest_state(self, data: bytes) -> None:
         t = cdr_stamp(data)
@@ -431,14 +536,19 @@ class ControllerNode(Node):
         if self._last_update is not None and t - self._last_update < period - 0.5e-3:
             return
         self._last_update = t
-        if self._options.setpoint_sync:
-            self._deferred = (msg, state, t)  # a newer state replaces one still waiting
-            self._run_deferred()
-            return
-        self._update(msg, state, t)
+        waiting = self._deferred
+        if waiting is not None and not (self._options.setpoint_sync and (
+                not self._stamped or self._stamped[-1][0] < waiting[2])):
+            # It waits only for its odom sample, which did not come before the next state:
+            # it runs without (no update is lost for odom).
+            self._deferred = None
+            self._odom_missing += 1
+            self._update(*waiting[:3])
+        # A newer state replaces one still waiting for its set-point.
+        self._deferred = (msg, state, t, self._stamp_ns)
+        self._run_deferred()
 
-    def _update(self, msg: JointState, state: tuple[float, float, float, float],
-                t: float) -> None:
+    def _update(self, msg: JointState, state: Sequence[float], t: float) -> None:
         """Compute and publish the couples for the state ``state`` stamped ``t`` [s]."""
         now = time.monotonic()
         delay = max(self._meter.delay(t, now), self._command_lag(msg, state, t))
@@ -460,6 +570,7 @@ class ControllerNode(Node):
                 self.get_logger().info(f'loop delay back within max_loop_delay at '
                                        f't = {t:.3f} s: controlling again',
                                        throttle_duration_sec=1.0)
+        self._log_tyre(out, self._last)
         self._last = out
         self._updates += 1
         self._pub_torque.publish(Float64(data=out.engine_torque))
@@ -473,8 +584,31 @@ class ControllerNode(Node):
                 f'{self._controller.params.wheel_radius:.6g} m (not a reset)')
             self._ask_vehicle()
 
-    def _command_lag(self, msg: JointState, state: tuple[float, float, float, float],
-                     t: float) -> float:
+    def _log_tyre(self, out: ControlOutput, last: ControlOutput | None) -> None:
+        """Say when the tyre leaves rolling (and what the controller does) and rolls again."""
+        was = last.tyre if last is not None else ROLLING
+        if out.tyre == was or out.tyre == 'unknown':
+            return
+        t = out.time
+        if out.tyre == ROLLING:
+            if was in TRACTION_MODES:
+                self.get_logger().info(f'tyre rolls again at t = {t:.3f} s',
+                                       throttle_duration_sec=1.0)
+            return
+        what = {'skid': f'skids (slip speed {out.slip_speed:.3g} m/s)',
+                'spin': f'spins (slip speed {out.slip_speed:.3g} m/s)',
+                'flight': f'is off the road (clearance {out.clearance:.3g} m)'}[out.tyre]
+        if out.mode in TRACTION_MODES:
+            action = {'skid': 'brake released', 'spin': 'drive cut',
+                      'flight': 'zero couples'}[out.mode]
+        elif not self._options.traction_control:
+            action = 'no reaction (traction_control false)'
+        else:
+            action = f'mode {out.mode}'
+        self.get_logger().warning(f'tyre {what} at t = {t:.3f} s: {action}',
+                                  throttle_duration_sec=1.0)
+
+    def _command_lag(self, msg: JointState, state: Sequence[float], t: float) -> float:
         """Return the lag [s] of the command in force at ``t`` (0 if it cannot be told).
 
         From the couple the sim applied, recovered from the frame joint's effort
@@ -515,13 +649,14 @@ class ControllerNode(Node):
 
     def _publish_diagnostics(self) -> None:
         c, o, out = self._controller, self._options, self._last
-        updates, interventions, saturations, outpaced = (
-            self._updates, c.supervisor_interventions, c.saturations, c.outpaced)
-        w_updates = updates - self._window[0]
-        w_interventions = interventions - self._window[1]
-        w_saturations = saturations - self._window[2]
-        w_outpaced = outpaced - self._window[3]
-        self._window = (updates, interventions, saturations, outpaced)
+        traction = c.traction
+        totals = (self._updates, c.supervisor_interventions, c.saturations, c.outpaced,
+                  traction.skids, traction.spins, traction.flights)
+        updates, interventions, saturations, outpaced = totals[:4]
+        (w_updates, w_interventions, w_saturations, w_outpaced, w_skids, w_spins,
+         w_flights) = (now_total - was for now_total, was in zip(totals, self._window,
+                                                                 strict=True))
+        self._window = totals
         delay_max, self._delay_max = self._delay_max, 0.0
         problems = []
         level = DiagnosticStatus.OK
@@ -538,6 +673,15 @@ class ControllerNode(Node):
         if self._watchdog.timed_out:
             level = DiagnosticStatus.WARN
             problems.append(f'no cmd_vel for {o.cmd_timeout:g} s: stopping')
+        tyre = out.tyre if out else ROLLING
+        if tyre not in (ROLLING, 'unknown') or w_skids or w_spins or w_flights:
+            level = DiagnosticStatus.WARN
+            left = ', '.join(f'{n} {k}' for n, k in ((w_skids, 'skids'), (w_spins, 'wheel-spins'),
+                                                    (w_flights, 'flights')) if n)
+            reaction = ('brake released in a skid, drive cut in a wheel-spin, zero couples in '
+                        'flight' if o.traction_control else 'traction_control off: no reaction')
+            problems.append(f'tyre not rolling (now: {tyre}; this period: {left or "none"}): '
+                            f'{reaction}')
         if not o.supervisor_enabled:
             level = DiagnosticStatus.WARN
             problems.append('supervisor OFF: the frame may swing past horizontal or over the top')
@@ -563,6 +707,11 @@ class ControllerNode(Node):
             'engine_torque': out.engine_torque if out else 0.0,
             'brake_torque': out.brake_torque if out else 0.0,
             'mode': mode,
+            'tyre': tyre,
+            'wheel_speed': out.wheel_speed if out else 0.0,
+            'slip_speed': out.slip_speed if out else 0.0,
+            'clearance': out.clearance if out else 0.0,
+            'traction_control': o.traction_control,
             'loop_delay_s': out.loop_delay if out and out.loop_delay is not None else 0.0,
             'loop_delay_max_s': delay_max,
             'supervisor_enabled': o.supervisor_enabled,
@@ -581,6 +730,11 @@ class ControllerNode(Node):
             'setpoint_timeouts_total': self._watchdog.timeouts,
             'rejected_total': self._rejected,
             'invalid_inputs_total': c.invalid_inputs,
+            'skids_total': traction.skids,
+            'wheel_spins_total': traction.spins,
+            'flights_total': traction.flights,
+            'traction_interventions_total': traction.interventions,
+            'odom_missing_total': self._odom_missing,
         }
         name = status_name(self.get_fully_qualified_name(), 'control')
         status = messages.diagnostic_status(name, level, '; '.join(problems) or 'ok',

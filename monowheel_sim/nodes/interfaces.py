@@ -27,18 +27,36 @@ another (``docs/ros_interfaces.md`` documents each topic's QoS):
   :data:`HARDWARE_ID` of every diagnostics status, and :data:`DIAGNOSTICS_TOPIC`, the absolute
   ``/diagnostics`` (as diagnostic_updater publishes it: one aggregator sees every vehicle;
   each status is named after its node's fully qualified name, :func:`status_name`).
-* :func:`joint_state` and :func:`frame_effort`: the readers of ``joint_states``.
+* :data:`TYRE_CONTACT_TOPIC` (relative, of type :data:`TYRE_CONTACT_TYPE`) with the entries
+  :data:`TYRE_CONTACT_NAMES` and the contact-mode codes :data:`CONTACT_CODES`: the tyre's
+  contact state, stamped like ``joint_states`` (a bag carries it).
+* :func:`joint_state` and :func:`frame_effort`: the readers of ``joint_states``;
+  :func:`tyre_contact`: the reader of :data:`TYRE_CONTACT_TOPIC`.
 """
 
 from __future__ import annotations
+
+from typing import NamedTuple
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
 # The joint names are the URDF's (the lower room, no ROS): one declaration for both.
-from ..config.description import DRIVE_JOINT, FRAME_JOINT, JOINT_NAMES, WHEEL_JOINT
+from ..config.description import (
+    DRIVE_JOINT,
+    FRAME_JOINT,
+    JOINT_NAMES,
+    TYRE_CLEARANCE,
+    TYRE_CONTACT_NAMES,
+    TYRE_CONTACT_TOPIC,
+    TYRE_MODE,
+    TYRE_SLIP,
+    WHEEL_JOINT,
+)
+from ..model.dynamics import CONTACT_NAMES, FLIGHT, ROLLING
 
 __all__ = [
+    'CONTACT_CODES',
     'DIAGNOSTICS_TOPIC',
     'DRIVE_JOINT',
     'FRAME_JOINT',
@@ -49,10 +67,18 @@ __all__ = [
     'QOS_NEWEST',
     'QOS_STATE',
     'QOS_TF',
+    'TYRE_CLEARANCE',
+    'TYRE_CONTACT_NAMES',
+    'TYRE_CONTACT_TOPIC',
+    'TYRE_CONTACT_TYPE',
+    'TYRE_MODE',
+    'TYRE_SLIP',
     'WHEEL_JOINT',
+    'TyreContact',
     'frame_effort',
     'joint_state',
     'status_name',
+    'tyre_contact',
 ]
 
 #: Commands: reliable, keep the last 10, volatile (a late joiner must not get stale commands).
@@ -81,6 +107,39 @@ HARDWARE_ID = 'monowheel_sim'
 DIAGNOSTICS_TOPIC = '/diagnostics'
 
 
+#: The tyre's contact state: sim_node publishes :data:`TYRE_CONTACT_TOPIC` (relative:
+#: ``<namespace>/tyre_contact``) at ``publish_rate_hz``, stamped like ``joint_states``, as a
+#: sensor_msgs/JointState whose entries :data:`TYRE_CONTACT_NAMES` (named in
+#: :mod:`monowheel_sim.config.description`, without ROS) are the contact's coordinates
+#: (docs/ros_interfaces.md):
+TYRE_CONTACT_TYPE = JointState
+#: ``tyre_slip``: position = slip = x - R*theta2 [m] (how far the wheel centre has slid along
+#: the road since start-up or ~/reset), velocity = slip speed x_dot - R*theta2_dot [m/s] (the
+#: tyre's lowest point along the road; positive in a braking skid), effort = Fx [N] (the
+#: road's tangential force on the tyre, forward positive: the force that does work on slip).
+#: ``tyre_clearance``: position = clearance [m] (the tyre's lowest point above the road, 0 in
+#: contact), velocity = its rate [m/s], effort = Fy [N] (the road's normal force, up positive).
+#: ``tyre_contact_mode``: position = the contact mode's code (:data:`CONTACT_CODES`);
+#: velocity and effort 0.
+#: The codes of ``tyre_contact_mode``'s position, the model's own (``Evaluation.mode[3]``):
+#: 0 rolling, +1 sliding with a positive slip speed (a braking skid), -1 sliding with a
+#: negative one (a wheel spinning forward faster than it travels), 2 flight.
+CONTACT_CODES: dict[int, str] = {code: CONTACT_NAMES[code] for code in (ROLLING, 1, -1, FLIGHT)}
+
+
+class TyreContact(NamedTuple):
+    """One ``tyre_contact`` message, read back (units and signs of :data:`TYRE_CONTACT_NAMES`)."""
+
+    mode: str  #: 'rolling', 'sliding' or 'flight'
+    code: int  #: the mode's code (:data:`CONTACT_CODES`): the sliding direction too
+    slip: float  #: [m]
+    slip_speed: float  #: [m/s]
+    clearance: float  #: [m]
+    clearance_rate: float  #: [m/s]
+    fx: float  #: [N]
+    fy: float  #: [N]
+
+
 def status_name(node_fqn: str, task: str) -> str:
     """Return a diagnostics status name, ``'<node_fqn>: <task>'`` (``/mw1/sim_node: vehicle``).
 
@@ -106,4 +165,18 @@ def frame_effort(msg: JointState) -> float | None:
     try:
         return float(msg.effort[msg.name.index(FRAME_JOINT)])
     except (ValueError, IndexError):
+        return None
+
+
+def tyre_contact(msg: JointState) -> TyreContact | None:
+    """Return a ``tyre_contact`` message's contents, or None if an entry or a code is missing."""
+    try:
+        i, j, k = (msg.name.index(n) for n in TYRE_CONTACT_NAMES)
+        code = int(msg.position[k])
+        if code != msg.position[k] or code not in CONTACT_CODES:
+            return None
+        return TyreContact(CONTACT_CODES[code], code, float(msg.position[i]),
+                           float(msg.velocity[i]), float(msg.position[j]),
+                           float(msg.velocity[j]), float(msg.effort[i]), float(msg.effort[j]))
+    except (ValueError, IndexError, OverflowError):  # (int() of a NaN or an infinity)
         return None

@@ -17,12 +17,16 @@ Every state topic of ``sim_node`` is built here from one :class:`Sample` (state,
 model's :class:`~monowheel_sim.model.Evaluation` at one sim time), so all topics published for a
 tick carry the same stamp and agree with each other.
 
-Frames and signs (REP 103 / REP 105): ``odom`` is fixed, its origin on the ground below the
-wheel centre at theta2 = 0, x forward, z up. ``base_link`` is the wheel centre O, axes parallel
-to ``odom`` (it does not pitch: the frame and the wheel hang off it by ``frame_joint`` = theta1
-and ``wheel_joint`` = theta2, both rotations about +y). Slip-free rolling puts O at
-(R * theta2, 0, R). The model's horizontal contact force Fx is along +x, its normal force Fy
-along +z.
+Frames and signs (REP 103 / REP 105): ``odom`` is fixed, its origin on the road below the
+wheel centre at the start (theta2 = 0, no slip), x forward along the road, z along the road's
+normal (up on a flat road; on a grade ``road_grade`` the odom frame is the road's axes, tilted
+by the grade, and gravity has a component -g sin(grade) along x). ``base_link`` is the wheel
+centre O, axes parallel to ``odom`` (it does not pitch: the frame and the wheel hang off it by
+``frame_joint`` = theta1 and ``wheel_joint`` = theta2, both rotations about +y). O is at
+(x, 0, R + clearance) with x = R * theta2 + slip, the model's own coordinates (state
+:data:`~monowheel_sim.model.State`): rolling keeps slip constant and the clearance 0, sliding
+changes the slip, flight the clearance. The model's tangential contact force Fx is along +x,
+its normal force Fy along +z (both 0 in flight).
 """
 
 from __future__ import annotations
@@ -41,7 +45,7 @@ from sensor_msgs.msg import JointState
 from visualization_msgs.msg import Marker, MarkerArray
 
 from ..model import Evaluation, MonowheelModel, State
-from .interfaces import JOINT_NAMES
+from .interfaces import JOINT_NAMES, TYRE_CONTACT_NAMES
 
 try:  # a ROS install has tf2_msgs; PyPI has no wheel of it, so there the node runs without /tf
     from tf2_msgs.msg import TFMessage
@@ -56,6 +60,7 @@ __all__ = [
     'Sample',
     'StateMessages',
     'TFMessage',
+    'centre',
     'diagnostic_array',
     'diagnostic_status',
     'joint_efforts',
@@ -77,9 +82,9 @@ POWERTRAIN_NAMES = ('engine', 'drivetrain', 'brake')
 TF_AVAILABLE = TFMessage is not None
 
 #: Variance on the diagonal of the odometry covariances. The simulated odometry is the model's
-#: exact slip-free pose and twist (ground truth; the planar model fixes y, z, roll and yaw), so
-#: it carries no noise; a tiny positive value, rather than 0, keeps estimators that invert the
-#: matrix well conditioned.
+#: exact pose and twist of the wheel centre (ground truth, slip and lift-off included; the
+#: planar model fixes y, roll and yaw), so it carries no noise; a tiny positive value, rather
+#: than 0, keeps estimators that invert the matrix well conditioned.
 ODOM_VARIANCE = 1e-9
 
 
@@ -104,6 +109,15 @@ class Sample:
     state: State
     couples: tuple[float, float]
     evaluation: Evaluation
+
+
+def centre(R: float, state: State) -> tuple[float, float, float, float]:
+    """Return the wheel centre O in ``odom``, (x, z) [m], and its velocity (x_dot, z_dot) [m/s].
+
+    x = R * theta2 + slip along the road, z = R + clearance along its normal; x_dot =
+    R * theta2_dot + slip_speed, z_dot = the clearance rate (``R`` the wheel radius [m]).
+    """
+    return (R * state[1] + state[4], R + state[6], R * state[3] + state[5], state[7])
 
 
 def stamp(ns: int) -> Time:
@@ -172,6 +186,15 @@ class StateMessages:
         self._powertrain.effort = array('d', (0.0, 0.0, 0.0))
         self._pt_velocity = self._powertrain.velocity
         self._pt_effort = self._powertrain.effort
+        self._tyre = JointState()
+        self._tyre.header.stamp = self._stamp
+        self._tyre.name = list(TYRE_CONTACT_NAMES)
+        self._tyre.position = array('d', (0.0, 0.0, 0.0))
+        self._tyre.velocity = array('d', (0.0, 0.0, 0.0))
+        self._tyre.effort = array('d', (0.0, 0.0, 0.0))
+        self._tyre_position = self._tyre.position
+        self._tyre_velocity = self._tyre.velocity
+        self._tyre_effort = self._tyre.effort
         self._odom = Odometry()
         self._odom.header.stamp = self._stamp
         self._odom.pose.pose.orientation.w = 1.0
@@ -245,24 +268,26 @@ class StateMessages:
     def odometry(self, sample: Sample) -> Odometry:
         """nav_msgs/Odometry ``odom`` -> ``base_link`` (wheel centre), twist in ``base_link``.
 
-        Pose (R * theta2, 0, R), identity orientation; twist linear.x = R * theta2_dot.
+        Pose (x, 0, z) of :func:`centre`, identity orientation; twist linear.x = x_dot,
+        linear.z = z_dot (``base_link`` 's axes are ``odom`` 's).
         """
-        R = self.model.params.wheel_radius
+        x, z, xd, zd = centre(self.model.params.wheel_radius, sample.state)
         self._set_sample_stamp(sample.stamp_ns)
-        self._odom_position.x = R * sample.state[1]
-        self._odom_position.z = R
-        self._odom_velocity.x = R * sample.state[3]
+        self._odom_position.x = x
+        self._odom_position.z = z
+        self._odom_velocity.x = xd
+        self._odom_velocity.z = zd
         return self._odom
 
     def transform(self, sample: Sample) -> TransformStamped:
         """geometry_msgs/TransformStamped ``odom`` -> ``base_link``: the pose of :meth:`odometry`.
 
-        Translation (R * theta2, 0, R), identity rotation, the same stamp as ``odom``.
+        Translation (x, 0, z) of :func:`centre`, identity rotation, the same stamp as ``odom``.
         """
-        R = self.model.params.wheel_radius
+        x, z, _, _ = centre(self.model.params.wheel_radius, sample.state)
         self._set_sample_stamp(sample.stamp_ns)
-        self._transform_translation.x = R * sample.state[1]
-        self._transform_translation.z = R
+        self._transform_translation.x = x
+        self._transform_translation.z = z
         return self._transform
 
     def tf(self, sample: Sample) -> TFMessage:
@@ -275,11 +300,11 @@ class StateMessages:
 
     def wheel_pose(self, sample: Sample) -> PoseStamped:
         """geometry_msgs/PoseStamped of the wheel in ``odom``: centre, rotation theta2 about +y."""
-        R = self.model.params.wheel_radius
         th2 = sample.state[1]
+        x, z, _, _ = centre(self.model.params.wheel_radius, sample.state)
         self._set_sample_stamp(sample.stamp_ns)
-        self._wheel_position.x = R * th2
-        self._wheel_position.z = R
+        self._wheel_position.x = x
+        self._wheel_position.z = z
         q = self._wheel_orientation
         q.y = math.sin(0.5 * th2)
         q.w = math.cos(0.5 * th2)
@@ -290,6 +315,8 @@ class StateMessages:
 
         force.x = Fx (forward +), force.z = Fy (normal, up +), torque.y = -rolling_couple (the
         rolling-resistance couple opposes forward rolling, which is a rotation about +y).
+        Rolling: the constraint's reaction, |Fx| <= mu_s * Fy; sliding: the friction force
+        Fx = -mu_k * Fy * sign(slip speed); flight: all zero.
         """
         ev = sample.evaluation
         self._set_sample_stamp(sample.stamp_ns)
@@ -297,6 +324,22 @@ class StateMessages:
         self._wrench_force.z = ev.fy
         self._wrench_torque.y = -ev.rolling_couple
         return self._wrench
+
+    def tyre_contact(self, sample: Sample) -> JointState:
+        """sensor_msgs/JointState ``tyre_contact``: the tyre's contact state.
+
+        Entries :data:`~.interfaces.TYRE_CONTACT_NAMES`: ``tyre_slip`` (slip [m], slip speed
+        [m/s], Fx [N]), ``tyre_clearance`` (clearance [m], its rate [m/s], Fy [N]) and
+        ``tyre_contact_mode`` (position: the mode's code, :data:`~.interfaces.CONTACT_CODES`,
+        the mode that acts from the stamp on with the couples of the step that ended there).
+        """
+        state, ev = sample.state, sample.evaluation
+        self._set_sample_stamp(sample.stamp_ns)
+        position, velocity, effort = self._tyre_position, self._tyre_velocity, self._tyre_effort
+        position[0], position[1], position[2] = state[4], state[6], float(ev.mode[3])
+        velocity[0], velocity[1] = state[5], state[7]
+        effort[0], effort[1] = ev.fx, ev.fy
+        return self._tyre
 
     def markers(self, sample: Sample) -> MarkerArray:
         """visualization_msgs/MarkerArray in ``odom``: rim, spokes, frame arm, inner-body CoG."""
@@ -314,7 +357,7 @@ def markers(model: MonowheelModel, sample: Sample, frames: Frames) -> MarkerArra
     p = model.params
     R, rho1 = p.wheel_radius, p.body_cog_distance
     th1, th2 = sample.state[0], sample.state[1]
-    ox, oz = R * th2, R
+    ox, oz, _, _ = centre(R, sample.state)
     phi = p.body_cog_angle + th1
     gx, gz = ox + rho1 * math.cos(phi), oz - rho1 * math.sin(phi)
     st = stamp(sample.stamp_ns)

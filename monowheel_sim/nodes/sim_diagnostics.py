@@ -26,7 +26,8 @@ import time
 
 from diagnostic_msgs.msg import DiagnosticStatus
 
-from ..model import MonowheelModel
+from ..model import Evaluation, MonowheelModel
+from ..model.dynamics import CONTACT_NAMES, ROLLING
 from ..world.pacing import Pacer, TickStats
 from ..world.stepper import Stepper
 from .interfaces import HARDWARE_ID, status_name
@@ -45,8 +46,13 @@ class Window:
     k: int
     rejected: int = 0  # the stepper's rejected total at the window's start
     cpu: float = field(default_factory=time.process_time)
-    slip_margin: float = 0.0
-    min_fy: float = math.inf
+    #: the largest |Fx| / (mu_s Fy) at the window's samples with the tyre rolling (None: none)
+    slip_margin: float | None = None
+    min_fy: float = math.inf  #: the least Fy [N] at the window's samples in contact
+    #: the contact modes' codes seen at the window's samples, in the order first seen
+    contact_seen: dict[int, None] = field(default_factory=dict)
+    slip_speed_peak: float = 0.0  #: the largest |slip speed| [m/s] at the window's samples
+    clearance_peak: float = 0.0  #: the largest clearance [m] at the window's samples
     overturned: bool = False
     paused_ns: int = 0
 
@@ -100,20 +106,29 @@ def statuses(node_name: str, now_ns: int, window: Window, ticks: TickStats, pace
 def vehicle_statuses(node_name: str, window: Window, sim: Stepper, model: MonowheelModel,
                      totals: Totals) -> list[DiagnosticStatus]:
     """Return the commands and vehicle statuses of one vehicle (named after its node)."""
-    return [_commands(node_name, window, sim, model, totals),
-            _vehicle(node_name, window, sim, model, totals)]
+    now = _evaluate(sim, model)
+    return [_commands(node_name, window, sim, now, totals),
+            _vehicle(node_name, window, sim, model, now, totals)]
 
 
-def _commands(node_name: str, window: Window, sim: Stepper, model: MonowheelModel,
+def _evaluate(sim: Stepper, model: MonowheelModel) -> Evaluation | None:
+    """Return the model at the current state with the last step's couples (None: it cannot)."""
+    try:
+        return model.evaluate(sim.state, *sim.last_request)
+    except (ArithmeticError, ValueError):
+        return None
+
+
+def _commands(node_name: str, window: Window, sim: Stepper, applied: Evaluation | None,
               totals: Totals) -> DiagnosticStatus:
     rejected = sim.rejected - window.rejected
-    applied = model.evaluate(sim.state, *sim.last_request)
     timed_out = [c.name for c in (sim.torque, sim.brake) if c.timed_out]
     problems = []
     if rejected:
         problems.append(f'{rejected} commands rejected')
     if timed_out:
         problems.append(f'{", ".join(timed_out)} timed out')
+    na = 'n/a'
     return diagnostic_status(
         status_name(node_name, 'commands'), _WARN if problems else _OK,
         '; '.join(problems) or 'ok', HARDWARE_ID, {
@@ -123,37 +138,79 @@ def _commands(node_name: str, window: Window, sim: Stepper, model: MonowheelMode
             'cmd_brake': sim.brake.value,
             'cmd_brake_step': -1 if sim.brake.received_step is None
             else sim.brake.received_step,
-            'applied_engine_torque': applied.engine_torque,
-            'applied_brake_torque': applied.brake_torque,
-            'engine_speed': applied.engine_speed,
-            'engine_limit': applied.engine_limit,
+            'applied_engine_torque': na if applied is None else applied.engine_torque,
+            'applied_brake_torque': na if applied is None else applied.brake_torque,
+            'engine_speed': na if applied is None else applied.engine_speed,
+            'engine_limit': na if applied is None else applied.engine_limit,
             'rejected_total': sim.rejected,
             'timeouts_total': totals.timeouts,
         })
 
 
+def _modes(codes: dict[int, None]) -> list[str]:
+    """Return the names of contact-mode ``codes``, each once (both slidings are 'sliding')."""
+    return list(dict.fromkeys(CONTACT_NAMES[c] for c in codes))
+
+
+def _tyre(window: Window, sim: Stepper, model: MonowheelModel,
+          now: Evaluation | None) -> tuple[bytes, list[str]]:
+    """Return the tyre's level and problems: its contact mode, or where an ideal tyre fails."""
+    if not model.c.contact:
+        # The paper's variants keep the tyre rolling whatever the forces: say where that fails.
+        problems = []
+        level = _OK
+        if window.min_fy <= 0.0:
+            level = _ERROR
+            problems.append('Fy <= 0: the wheel would leave the road (this variant keeps it '
+                            'rolling: the model does not hold)')
+        if window.slip_margin is not None and window.slip_margin >= 1.0:
+            level = max(level, _WARN)
+            problems.append('|Fx| >= mu_s*Fy: the tyre would slide (this variant keeps it '
+                            'rolling: the no-slip assumption fails)')
+        return level, problems
+    state = sim.state
+    if now is not None and now.mode[3] != ROLLING:
+        if now.contact == 'flight':
+            return _WARN, [f'tyre in flight: clearance {state[6]:.3g} m, clearance rate '
+                           f'{state[7]:.3g} m/s']
+        return _WARN, [f'tyre sliding: slip speed {state[5]:.3g} m/s (slip {state[4]:.3g} m)']
+    left = [m for m in _modes(window.contact_seen) if m != 'rolling']
+    if left:
+        return _WARN, [f'tyre rolling now, after {" and ".join(left)} since the last report '
+                       f'(peaks: slip speed {window.slip_speed_peak:.3g} m/s, clearance '
+                       f'{window.clearance_peak:.3g} m)']
+    return _OK, []
+
+
 def _vehicle(node_name: str, window: Window, sim: Stepper, model: MonowheelModel,
-             totals: Totals) -> DiagnosticStatus:
-    theta1 = sim.state[0]
-    phi = model.params.body_cog_angle + theta1
-    overturned = window.overturned or math.sin(phi) < 0.0
+             now: Evaluation | None, totals: Totals) -> DiagnosticStatus:
+    state = sim.state
+    theta1 = state[0]
+    params = model.params
+    upright = params.body_cog_angle - params.road_grade  # angles from the vertical
+    overturned = window.overturned or math.sin(upright + theta1) < 0.0
     problems = []
     level = _OK
     if sim.failure is not None:
         level = _ERROR
         problems.append(f'numerical failure, frozen until ~/reset: {sim.failure}')
-    if window.min_fy <= 0.0:
-        level = _ERROR
-        problems.append('wheel off the ground (Fy <= 0): the model does not hold')
-    if window.slip_margin >= 1.0:
-        level = max(level, _WARN)
-        problems.append('|Fx| >= mu*Fy: the tyre would slip (no-slip assumption fails)')
+    tyre_level, tyre_problems = _tyre(window, sim, model, now)
+    level = max(level, tyre_level)
+    problems += tyre_problems
     if overturned:
         level = max(level, _WARN)
         problems.append('frame past horizontal (overturn)')
+    seen = _modes(window.contact_seen)
     return diagnostic_status(
         status_name(node_name, 'vehicle'), level, '; '.join(problems) or 'ok', HARDWARE_ID, {
-            'slip_margin_max': window.slip_margin,
+            'contact': 'n/a' if now is None else now.contact,
+            'contact_window': ', '.join(seen) if seen else 'n/a',
+            'slip_m': state[4],
+            'slip_speed_m_s': state[5],
+            'slip_speed_peak_m_s': window.slip_speed_peak,
+            'clearance_m': state[6],
+            'clearance_peak_m': window.clearance_peak,
+            'slip_margin_max': 'n/a' if window.slip_margin is None else window.slip_margin,
             'normal_force_min_n': window.min_fy if window.min_fy < math.inf else 'n/a',
             'frame_angle_rad': theta1,
             'frame_angle_peak_rad': totals.frame_peak,

@@ -39,12 +39,13 @@ from visualization_msgs.msg import MarkerArray
 from ..config import VehicleOptions, WorldOptions, check_sim_node
 from ..config.vehicle import check_against_world
 from ..model import PARAMETER_NAMES, MonowheelModel, MonowheelParams, ParameterError, State
+from ..model.dynamics import FLIGHT, ROLLING
 from ..model.integrator import advance
 from ..model.measures import frame_angle, slip_margin
 from ..world.inbox import InboxClosedError
 from ..world.stepper import CommandError, Stepper
 from . import messages, sim_diagnostics
-from .interfaces import QOS_COMMAND, QOS_STATE, QOS_TF
+from .interfaces import QOS_COMMAND, QOS_STATE, QOS_TF, TYRE_CONTACT_TOPIC, TYRE_CONTACT_TYPE
 
 __all__ = ['COMMAND_TOPICS', 'COUPLE_NAMES', 'SimOptions', 'Vehicle', 'World', 'first_state',
            'keep_wheel_centre', 'sim_options']
@@ -90,18 +91,22 @@ def vehicle_options(values: Mapping[str, Any], world: WorldOptions) -> SimOption
 def first_state(model: MonowheelModel, opts: SimOptions) -> State:
     """Return the initial state of ``opts``, checked: the first step from it must be finite.
 
-    Raises :class:`~monowheel_sim.model.ParameterError` naming the ``initial_*`` parameters
-    when the first RK4 step from the state (couples 0) fails or leaves a non-finite state.
+    The ``initial_*`` options give theta1, theta2 and their rates: the tyre starts rolling on
+    the road (slip 0, so the wheel centre is at x = R * theta2; slip speed, clearance and its
+    rate 0), and the first step decides the contact mode. Raises
+    :class:`~monowheel_sim.model.ParameterError` naming the ``initial_*`` parameters when the
+    first RK4 step from the state (couples 0) fails or leaves a non-finite state.
     """
-    state = model.check_state(opts.initial_state)
+    given = opts.initial_state
+    state = model.check_state(given)
     names = 'initial_theta1, initial_theta2, initial_theta1_dot, initial_theta2_dot'
     try:
         after = advance(model, state, 0.0, 0.0, opts.dt)
     except (ArithmeticError, ValueError) as exc:
-        msg = f'{names} = {state!r}: the first step from this state fails ({exc})'
+        msg = f'{names} = {given!r}: the first step from this state fails ({exc})'
         raise ParameterError(msg) from None
     if not all(math.isfinite(v) for v in after):
-        msg = f'{names} = {state!r}: the first step from this state is not finite'
+        msg = f'{names} = {given!r}: the first step from this state is not finite'
         raise ParameterError(msg)
     return state
 
@@ -110,8 +115,10 @@ def keep_wheel_centre(state: State, old_radius: float, new_radius: float) -> Sta
     """Re-map the wheel's angle and rate so that its centre keeps its position and speed.
 
     A run-time change of ``wheel_radius`` [m] would otherwise move the wheel centre
-    ``x = R * theta2`` and change its speed ``R * theta2_dot`` in one step. The frame keeps
-    its angle and rate; the energy changes, as with any change of the vehicle.
+    ``x = R * theta2 + slip`` and change its speed ``R * theta2_dot + slip_speed`` in one step.
+    The slip, the slip speed, the clearance and its rate are kept (so in flight the centre's
+    height R + clearance changes with R). The frame keeps its angle and rate; the energy
+    changes, as with any change of the vehicle.
     """
     th1, th2, w1, w2, slip, u, z, zd = state
     ratio = old_radius / new_radius
@@ -168,6 +175,7 @@ class Vehicle:
         self.pub_odom = node.create_publisher(Odometry, 'odom', QOS_STATE)
         self.pub_wheel = node.create_publisher(PoseStamped, 'wheel_pose', QOS_STATE)
         self.pub_wrench = node.create_publisher(WrenchStamped, 'contact_wrench', QOS_STATE)
+        self.pub_tyre = node.create_publisher(TYRE_CONTACT_TYPE, TYRE_CONTACT_TOPIC, QOS_STATE)
         self.pub_markers = node.create_publisher(MarkerArray, 'markers', QOS_STATE)
         self.state_streams: tuple[tuple[Any, Any], ...] = (
             (self.pub_joints, self.msgs.joint_state),
@@ -175,6 +183,7 @@ class Vehicle:
             (self.pub_odom, self.msgs.odometry),
             (self.pub_wheel, self.msgs.wheel_pose),
             (self.pub_wrench, self.msgs.contact_wrench),
+            (self.pub_tyre, self.msgs.tyre_contact),
         )
         if opts.publish_tf and messages.TF_AVAILABLE:  # odom -> base_link, stamped like odom
             pub_tf = node.create_publisher(messages.TFMessage, '/tf', QOS_TF)
@@ -290,17 +299,31 @@ class Vehicle:
                 throttle_duration_sec=5.0)
 
     def track(self, sample: messages.Sample) -> None:
-        """Fold a published sample into the diagnostics window and the frame's peak."""
+        """Fold a published sample into the diagnostics window and the frame's peak.
+
+        The window keeps the contact modes seen, the peaks of |slip speed| and clearance, and,
+        over the samples in contact, the least normal force and (rolling only) the largest
+        slip margin |Fx| / (mu_s Fy): how much of the static friction the rolling tyre used.
+        """
         w = self.window
         ev = sample.evaluation
+        state = sample.state
         params = self.model.params
-        w.slip_margin = max(w.slip_margin, slip_margin(params.friction_coefficient, ev.fx,
-                                                       ev.fy))
-        w.min_fy = min(w.min_fy, ev.fy)
-        if math.sin(params.body_cog_angle + sample.state[0]) < 0.0:
+        code = ev.mode[3]
+        w.contact_seen[code] = None  # (an ordered set: the modes in the order first seen)
+        w.slip_speed_peak = max(w.slip_speed_peak, abs(state[5]))
+        w.clearance_peak = max(w.clearance_peak, state[6])
+        if code == ROLLING:
+            margin = slip_margin(params.friction_coefficient, ev.fx, ev.fy)
+            w.slip_margin = margin if w.slip_margin is None else max(w.slip_margin, margin)
+        if code != FLIGHT:
+            w.min_fy = min(w.min_fy, ev.fy)
+        # Hanging is theta1 = road_grade - (body_cog_angle - pi/2): angles from the vertical.
+        upright = params.body_cog_angle - params.road_grade
+        if math.sin(upright + state[0]) < 0.0:
             w.overturned = True
-        self.totals.frame_peak = max(self.totals.frame_peak, abs(frame_angle(
-            params.body_cog_angle, sample.state[0])))
+        self.totals.frame_peak = max(self.totals.frame_peak, abs(frame_angle(upright,
+                                                                             state[0])))
 
     def statuses(self, now_ns: int) -> list[Any]:
         """Its commands and vehicle diagnostics statuses; a new window starts."""

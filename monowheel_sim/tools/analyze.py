@@ -18,7 +18,11 @@ the paper's eq. (24) next to the full model's cruise couple and frame tilt up to
 the engine's envelope, every overturn limit with its definition (an engine step and a full
 brake that swing the frame past horizontal and over the top, the couple held at constant
 speed, the saddle-node limit, the ramps the envelope lets through), the friction and lift-off
-limits, and maps over two design parameters. No ROS.
+limits, maps over two design parameters, the gradeability (standing and climbing, with the
+mechanism that limits it, checked by simulation), hill starts, the hardest brake that neither
+skids nor loops the rider by road friction and speed, and a map of a hard brake over friction
+and speed. Every simulated limit and map says whether its runs left rolling (slid or lifted
+off). No ROS.
 
 ``--workers N`` (a LocalCluster on this machine, bound to 127.0.0.1) or ``--scheduler
 ADDRESS`` (an existing Dask cluster) runs the map's batch over Dask, with the same result.
@@ -53,23 +57,38 @@ from ..model import (
     top_speed,
 )
 from ..model.analysis import (
+    BRAKE_OUTCOMES,
     CRITERIA,
+    BrakeMap,
     ManoeuvreMap,
-    brake_overturn_speed,
+    Threshold,
+    brake_limits,
+    brake_map,
+    brake_overturn_threshold,
+    climb_check,
     friction_limits,
+    hill_starts,
     manoeuvre_map,
-    ramp_overturn_rate,
+    ramp_overturn_threshold,
     ramp_response,
     saddle_node_ramp,
-    step_overturn_limit,
+    standstill_check,
+    step_overturn_threshold,
 )
 from ..model.batch import BatchResult, simulate_batch
 from ..model.powertrain import braking_bound, drive_bound
+from ..model.steady_state import Gradeability, climbing_grade, standstill_grade
 
 __all__ = ['main', 'write_report']
 
 #: The slow ramp whose response the report shows [N m/s].
 SLOW_RAMP = 0.5
+
+#: Walking pace [m/s], the default speed of the gradeability's headline (5 km/h).
+WALKING_PACE = 1.4
+
+#: Road friction (static) of the braking limits besides the vehicle's own [-].
+ROAD_FRICTION = (0.6, 0.4, 0.2)
 
 
 #: rpm per rad/s.
@@ -167,7 +186,8 @@ def _manoeuvre_figure(p: MonowheelParams, out: Path, sweep: tuple[str, str],
     result = manoeuvre_map(p, x_name, np.linspace(0.5 * x0, 1.5 * x0, grid),
                            y_name, np.linspace(0.5 * y0, 1.5 * y0, grid), simulate=simulate)
     seconds = time.perf_counter() - start
-    fig, axes = plt.subplots(1, 2, figsize=(11, 5), sharey=True)
+    fig, axes = plt.subplots(1, 2, figsize=(11, 5.5), sharey=True)
+    fig.subplots_adjust(top=0.8)  # room for the three lines of the title
     for ax, values, title in ((axes[0], result.forward, 'launch: peak forward tilt'),
                               (axes[1], result.backward, 'stop: peak backward swing')):
         degrees = np.degrees(values)
@@ -176,6 +196,7 @@ def _manoeuvre_figure(p: MonowheelParams, out: Path, sweep: tuple[str, str],
         ax.contour(result.xs, result.ys, degrees, levels=[90.0], colors='w')
         ax.contour(result.xs, result.ys, degrees, levels=[180.0], colors='r')
         ax.plot([x0], [y0], 'w*', ms=12)
+        _departure_marks(ax, result.xs, result.ys, result.slid, result.lifted)
         ax.set_title(title)
         ax.set_xlabel(x_name)
     axes[0].set_ylabel(y_name)
@@ -183,23 +204,282 @@ def _manoeuvre_figure(p: MonowheelParams, out: Path, sweep: tuple[str, str],
     fig.suptitle(f'Ce = {result.engine_torque:g} N m for {result.launch:g} s, then '
                  f'Cb = {result.brake_torque:g} N m to {result.duration:g} s '
                  f'({grid} x {grid} vehicles, batch simulation)\n'
-                 'white line: 90 deg, past horizontal; red line: 180 deg, over the top')
+                 'white line: 90 deg, past horizontal; red line: 180 deg, over the top\n'
+                 'x: the tyre slid, ^: it lifted off (in the launch or the stop)')
     fig.savefig(out / 'manoeuvre_map.png', dpi=100)
     plt.close(fig)
     return result, seconds
+
+
+def _departure_marks(ax: Any, xs: np.ndarray, ys: np.ndarray, slid: np.ndarray,
+                     lifted: np.ndarray) -> None:
+    """Mark the cells of a map whose tyre slid (x) or lifted off (^)."""
+    gx, gy = np.meshgrid(xs, ys)
+    if slid.any():
+        ax.plot(gx[slid], gy[slid], 'x', color='w', ms=4, mew=0.8, ls='none')
+    if lifted.any():
+        ax.plot(gx[lifted], gy[lifted], '^', color='C3', ms=4, ls='none')
 
 
 def _fmt(value: float, unit: str, digits: int = 3) -> str:
     return 'none within the envelope' if math.isinf(value) else f'{value:.{digits}f} {unit}'
 
 
+def _tyre(kind: str, departed: float) -> str:
+    """Return 'rolled throughout', or how and when the tyre left rolling."""
+    return 'rolled throughout' if kind == 'rolled' else f'{kind} from t = {departed:.3f} s'
+
+
+def _runs(th: Threshold, unit: str, digits: int) -> str:
+    """Say what the tyre did in the runs that bracket a limit found by bisection."""
+    if math.isinf(th.value):
+        return f'at {th.below:.{digits}f} {unit}: {_tyre(th.tyre_below, th.departed_below)}'
+    at = f'at {th.value:.{digits}f} {unit}: {_tyre(th.tyre, th.departed)}'
+    if math.isnan(th.below):
+        return at
+    return f'{at}; at {th.below:.{digits}f} {unit}: {_tyre(th.tyre_below, th.departed_below)}'
+
+
+def _deg(grade: float) -> str:
+    """Write a grade [rad] in degrees and percent, or words where no limit is set."""
+    if math.isinf(grade):
+        return 'none' if grade > 0 else 'none uphill'
+    return f'{math.degrees(grade):.2f} deg ({100 * math.tan(grade):.1f} %)'
+
+
+#: What each mechanism of :class:`Gradeability` is, in the report's words.
+MECHANISMS = {
+    'pendulum': 'the pendulum moment M1 g rho1 (frame level)',
+    'engine': 'the engine\'s envelope through the drivetrain',
+    'brake': 'the brake\'s maximum',
+    'friction': 'tyre friction mu_s',
+}
+
+
+def _grade_row(label: str, g: Gradeability) -> str:
+    return (f'| {label} | **{_deg(g.grade)}** | {MECHANISMS[g.mechanism]} | '
+            f'{_deg(g.pendulum)} | {_deg(g.actuator)} ({g.actuator_name}) | '
+            f'{_deg(g.friction)} |')
+
+
+def _gradeability(p: MonowheelParams, climb_speed: float, v_top: float) -> list[str]:
+    """Write the gradeability section: closed forms, checked by simulation at +-1 %."""
+    v_rev = p.max_engine_speed * p.wheel_radius / p.engine_ratio
+    brake, engine = standstill_grade(p, 'brake'), standstill_grade(p, 'engine')
+    speeds = sorted({0.0, climb_speed, 2.5, 5.0, 7.5, v_top} - {s for s in (2.5, 5.0, 7.5)
+                                                                 if s >= v_top})
+    climbs = [climbing_grade(p, v) for v in speeds if v <= v_rev]
+    at = climbing_grade(p, climb_speed)
+    lines = [
+        '## Gradeability',
+        '',
+        'The steepest road grade on which the vehicle stands still (held by the brake or the '
+        'engine, frame and wheel stuck together, rolling resistance a stuck reaction up to '
+        's Fy) or climbs at a steady speed (rolling resistance against the motion; speed 0 is '
+        'the limit of a crawl, which a start from rest needs too). Closed forms '
+        '(`steady_state.standstill_grade`, `climbing_grade`): each mechanism\'s column is the '
+        'grade at which it is used up, the least sets the limit.',
+        '',
+        f'- Standing still: **{_deg(brake.grade)}**, set by {MECHANISMS[brake.mechanism]}.',
+        f'- Climbing at {climb_speed:g} m/s: **{_deg(at.grade)}**, set by '
+        f'{MECHANISMS[at.mechanism]}.',
+        '',
+        '| condition | steepest grade | limited by | pendulum | engine or brake | friction |',
+        '| --- | --- | --- | --- | --- | --- |',
+        _grade_row('standing, brake held', brake),
+        _grade_row('standing, engine held', engine),
+    ]
+    lines += [_grade_row(f'climbing at {g.speed:.2f} m/s' if g.speed > 0.0 else
+                         'crawling (speed -> 0: a start)', g) for g in climbs]
+    stand = standstill_check(p, [0.99 * brake.grade, 1.01 * brake.grade])
+    lines += [
+        '',
+        'Checked by simulation (batch, on the road_grade of each vehicle, dt = 1 ms):',
+        '',
+        f'- standing, brake at {p.max_brake_torque:g} N m, frame where its moment holds the '
+        f'wheel, 2 s: on 0.99 x the limit it moved {stand.distance[0]:.3g} m '
+        f'({"stands" if stand.stands[0] else "does not stand"}); on 1.01 x, '
+        f'{stand.distance[1]:.3g} m ({"stands" if stand.stands[1] else "does not stand"}).',
+    ]
+    for v in sorted({climb_speed, *(s for s in (5.0, v_top) if s <= v_rev)}):
+        g = climbing_grade(p, v)
+        if not (math.isfinite(g.grade) and v > 0.0):
+            continue
+        check = climb_check(p, v, [0.99 * g.grade, 1.01 * g.grade])
+        words = ['holds its speed' if h else
+                 ('the tyre slid' if not math.isnan(d) else 'loses speed')
+                 for h, d in zip(check.holds, check.departed, strict=True)]
+        lines.append(
+            f'- climbing at {v:.2f} m/s, the steady couple or the most frame and engine give, '
+            f'0.2 s: on 0.99 x the limit it {words[0]} ({check.speed_change[0]:+.2g} m/s); on '
+            f'1.01 x it {words[1]} ({check.speed_change[1]:+.2g} m/s).')
+    lines.append('')
+    return lines
+
+
+def _hill_lines(p: MonowheelParams, low_mu: float | None) -> list[str]:
+    """Write the hill-start section (one batch per road friction)."""
+    from ..model.analysis import with_friction
+
+    crawl = climbing_grade(p, 0.0).grade
+    stand = standstill_grade(p).grade
+    degrees = [0.0, 5.0, 10.0, 15.0]
+    top = math.degrees(min(crawl, stand))
+    degrees += [top - 1.0, top - 0.3, top + 0.3, math.degrees(stand) + 0.5]
+    rows = [(p, [math.radians(d) for d in sorted(set(degrees)) if 0.0 <= d < 60.0])]
+    if low_mu is not None and low_mu < p.friction_coefficient:
+        slip = math.degrees(math.atan(low_mu))
+        rows.append((with_friction(p, low_mu),
+                     [math.radians(d) for d in (max(0.0, slip - 1.5), slip + 1.5)]))
+    lines = [
+        '## Hill start',
+        '',
+        'From rest up a grade, held by the brake with the frame where its moment balances the '
+        'slope (level if it cannot); at t = 0 the brake is released and the engine couple '
+        'ramps over 2 s from the couple that holds the vehicle to the middle of the start '
+        'window (the window\'s top if there is none), then stays; 6 s simulated '
+        '(`analysis.hill_starts`). The window (quasi-static): from the least couple that moves '
+        'the vehicle, (R M g sin + s M g cos) / (eta ne), to the most before the frame passes '
+        'level, min(engine at rest, M1 g rho1 / (eta ne)). The frame criteria are forward, '
+        'from hanging.',
+        '',
+        '| mu_s | grade | stands (brake) | start window Ce (N m) | tyre grips (tan <= mu_s) | '
+        'Ce ramped to (N m) | what happens | distance (m), speed (m/s) at 6 s | peak tilt '
+        '(deg) | tyre |',
+        '| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |',
+    ]
+    for q, grades in rows:
+        for h in hill_starts(q, grades):
+            window = (f'{h.low:.3f} to {h.high:.3f}' if h.low < h.high
+                      else f'none ({h.low:.3f} > {h.high:.3f})')
+            tyre = _tyre(h.tyre, h.departed)
+            lines.append(
+                f'| {q.friction_coefficient:g} | {_deg(h.grade)} | '
+                f'{"yes" if h.stands else "no"} | {window} | {"yes" if h.grips else "no"} | '
+                f'{h.engine_torque:.3f} | **{h.outcome}** | {h.distance:.2f}, {h.speed:.2f} | '
+                f'{math.degrees(h.peak_tilt):.0f} | {tyre} |')
+    lines += [
+        '',
+        f'The quasi-static start limit is the crawl\'s, {_deg(crawl)}. Near it the window '
+        'narrows and a start that gathers speed tilts the frame further (an accelerating '
+        'frame needs more tilt): the simulated start fails somewhat below it.',
+        '',
+    ]
+    return lines
+
+
+def _brake_limit_lines(p: MonowheelParams, mus: Sequence[float], v_top: float,
+                       rounds: int) -> list[str]:
+    """Write the braking limits with friction, by speed (one study per criterion)."""
+    speeds = [v for v in (1.0, 2.0, 3.0, 5.0, 7.5) if v < v_top] + [v_top]
+    lines = [
+        '## Braking with friction',
+        '',
+        'The hardest brake step from a roll (frame hanging) that keeps the tyre rolling and '
+        'the frame within the criterion, backward from hanging, by road friction mu_s (mu_k '
+        f'at the vehicle\'s ratio {p.kinetic_friction_coefficient / p.friction_coefficient:.3f}'
+        ') and speed (`analysis.brake_limits`: refined grids of the brake couple up to '
+        f'{p.max_brake_torque:g} N m, resolution {p.max_brake_torque / 11 ** rounds:.2g} N m). '
+        'Each cell: the largest couple below which every couple tried passed; the mean '
+        'deceleration and the time to the stop of that run (to 10 ms); the fastest stop among '
+        'all the passing couples tried where that is another couple (a frame that swings far '
+        'gives the wheel back some of the brake\'s couple); in brackets what the next couple '
+        'did (skid: the tyre slid; lift-off; frame past horizontal / over the top), or the '
+        'brake\'s maximum if every couple passed.',
+        '',
+    ]
+    for criterion in CRITERIA:
+        study = brake_limits(p, mus, speeds, criterion=criterion, rounds=rounds)
+        lines += [
+            f'Frame within **{criterion}** (runs of {study.duration:.1f} s, dt = '
+            f'{study.dt * 1e3:g} ms):',
+            '',
+            '| speed (m/s) | ' + ' | '.join(f'mu_s = {mu:g}' for mu in study.mus) + ' |',
+            '| --- |' + ' --- |' * study.mus.size,
+        ]
+        for j, v in enumerate(study.speeds):
+            cells = []
+            for i in range(study.mus.size):
+                cb = study.brake_torque[i, j]
+                stop = study.stop_time[i, j]
+                how = (f'{study.deceleration[i, j]:.2f} m/s^2, stops in {stop:.2f} s'
+                       if math.isfinite(stop) else 'no stop within the run')
+                fast, quick = study.fastest_torque[i, j], study.fastest_time[i, j]
+                if math.isfinite(quick) and fast != cb:
+                    how += (f'; fastest stop tried: {fast:.0f} N m, {v / quick:.2f} m/s^2 in '
+                            f'{quick:.2f} s')
+                cells.append(f'**{cb:.0f} N m**, {how} ({study.mechanism[i][j]})'
+                             if math.isfinite(cb) else f'none ({study.mechanism[i][j]})')
+            lines.append(f'| {v:.2f} | ' + ' | '.join(cells) + ' |')
+        lines.append('')
+    return lines
+
+
+def _brake_map_lines(p: MonowheelParams, out: Path, side: int,
+                     v_top: float) -> tuple[list[str], str]:
+    """Map a hard brake over friction x speed: a table for the report, brake_map.png."""
+    import matplotlib
+
+    matplotlib.use('Agg')
+    from matplotlib.colors import BoundaryNorm, ListedColormap
+    from matplotlib.patches import Patch
+    import matplotlib.pyplot as plt
+
+    mus = np.round(np.linspace(0.1, 1.0, side), 4)
+    speeds = np.round(np.linspace(max(v_top, 1.0) / side, max(v_top, 1.0), side), 4)
+    result: BrakeMap = brake_map(p, mus, speeds)
+    labels = result.labels()
+    lines = [
+        '## A hard brake over road friction and speed',
+        '',
+        f'A brake step of {result.brake_torque:g} N m from a roll with the frame hanging, held '
+        f'{result.duration:.1f} s (dt = {result.dt * 1e3:g} ms; `analysis.brake_map`, one '
+        f'batch of {mus.size * speeds.size} vehicles; mu_k at the vehicle\'s ratio). **stop**: '
+        'the tyre rolled throughout, the vehicle stopped, the frame stayed within horizontal; '
+        '**roll**: the same without a stop within the run; **S**: the tyre slid (never lifted); '
+        '**L**: it lifted off (and may have slid); **H**: the frame swung past horizontal; '
+        '**O**: over the top (the rider loops).',
+        '',
+        '| mu_s \\ speed (m/s) | ' + ' | '.join(f'{v:.2f}' for v in speeds) + ' |',
+        '| --- |' + ' --- |' * speeds.size,
+    ]
+    for i in reversed(range(mus.size)):
+        lines.append(f'| {mus[i]:.2f} | ' + ' | '.join(labels[i]) + ' |')
+    codes = result.code
+    present = sorted(set(codes.ravel().tolist()))
+    lines += ['', 'Cells by outcome: ' + '; '.join(
+        f'{BRAKE_OUTCOMES[c]}: {int((codes == c).sum())}' for c in present) + '.', '',
+        '![brake map](brake_map.png)', '']
+    colours = ['#2ca02c', '#98df8a', '#ff7f0e', '#d62728', '#aec7e8', '#1f77b4', '#9467bd',
+               '#333333']
+    fig, ax = plt.subplots(figsize=(9, 5.5))
+    cmap = ListedColormap(colours)
+    norm = BoundaryNorm(np.arange(-0.5, len(colours) + 0.5), cmap.N)
+    ax.pcolormesh(speeds, mus, codes, cmap=cmap, norm=norm, shading='nearest')
+    ax.set_xlabel('speed when the brake is applied [m/s]')
+    ax.set_ylabel('road friction mu_s')
+    ax.set_title(f'Brake step of {result.brake_torque:g} N m from a roll, frame hanging '
+                 f'({result.duration:.0f} s, batch simulation)')
+    ax.legend(handles=[Patch(color=colours[c], label=BRAKE_OUTCOMES[c]) for c in present],
+              loc='upper left', bbox_to_anchor=(1.01, 1.0), fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out / 'brake_map.png', dpi=100)
+    plt.close(fig)
+    return lines, 'brake_map.png'
+
+
 def write_report(p: MonowheelParams, out: Path, *, name: str,
                  sweep: tuple[str, str] = ('body_cog_distance', 'gear_ratio'),
                  rounds: int = 3, grid: int = 41,
-                 simulate: Callable[..., BatchResult] = simulate_batch) -> Path:
+                 simulate: Callable[..., BatchResult] = simulate_batch,
+                 climb_speed: float = WALKING_PACE, mus: Sequence[float] | None = None,
+                 brake_map_side: int = 10) -> Path:
     """Compute the analyses for vehicle ``p`` and write ``out/report.md`` with its figures.
 
-    ``simulate`` runs the manoeuvre map's batch (e.g. over a Dask cluster).
+    ``simulate`` runs the manoeuvre map's batch (e.g. over a Dask cluster). ``climb_speed``
+    [m/s]: the gradeability's headline speed; ``mus``: the road friction coefficients of the
+    braking limits (default: the vehicle's and :data:`ROAD_FRICTION`); ``brake_map_side``:
+    cells per side of the hard brake's map over friction and speed.
     """
     out.mkdir(parents=True, exist_ok=True)
     v_top, v_top_paper = top_speed(p), top_speed(p, 'paper')
@@ -207,10 +487,15 @@ def write_report(p: MonowheelParams, out: Path, *, name: str,
     v_power = top_speed(unlimited)
     v_rev = p.max_engine_speed * p.wheel_radius / p.engine_ratio
     limit = overturn_limit(p)
-    steps = {c: step_overturn_limit(p, criterion=c, rounds=rounds) for c in CRITERIA}
-    brakes = {c: brake_overturn_speed(p, criterion=c, rounds=rounds, max_speed=max(v_top, 1.0))
-              for c in CRITERIA}
-    ramps = {c: ramp_overturn_rate(p, criterion=c, rounds=rounds) for c in CRITERIA}
+    step_runs = {c: step_overturn_threshold(p, criterion=c, rounds=rounds) for c in CRITERIA}
+    brake_runs = {c: brake_overturn_threshold(p, criterion=c, rounds=rounds,
+                                              max_speed=max(v_top, 1.0)) for c in CRITERIA}
+    ramp_runs = {c: ramp_overturn_threshold(p, criterion=c, rounds=rounds) for c in CRITERIA}
+    steps = {c: t.value for c, t in step_runs.items()}
+    brakes = {c: t.value for c, t in brake_runs.items()}
+    ramps = {c: t.value for c, t in ramp_runs.items()}
+    if mus is None:
+        mus = [p.friction_coefficient, *(m for m in ROAD_FRICTION if m != p.friction_coefficient)]
     slow = ramp_response(p, SLOW_RAMP)
     node = saddle_node_ramp(p)
     held = [constant_speed_limit(p, v) for v in (0.0, 0.5 * v_top, v_top)]
@@ -290,6 +575,18 @@ def write_report(p: MonowheelParams, out: Path, *, name: str,
         f'**{_fmt(ramps["over the top"], "N m/s", 2)}** | slower ramps let the speed build '
         'up, where power and rev limits take the couple away (by simulation) |',
         '',
+        f'The tyre (mu_s = {p.friction_coefficient:g}, mu_k = '
+        f'{p.kinetic_friction_coefficient:g}) in the runs that bracket each limit (the run at '
+        'the limit and the one a resolution step below it; past the instant it left rolling a '
+        'run is that of a sliding or flying vehicle, not a rolling one):',
+        '',
+    ]
+    for label, runs, unit, digits in (('engine couple step', step_runs, 'N m', 3),
+                                      ('full brake', brake_runs, 'm/s', 2),
+                                      ('engine couple ramp', ramp_runs, 'N m/s', 2)):
+        lines += [f'- {label}, {c}: {_runs(runs[c], unit, digits)}.' for c in CRITERIA]
+    lines += [
+        '',
         f'- **Held at constant speed**: the largest engine couple the frame can react while the '
         f'speed stays constant (CoG level with the axle, M1 g rho1 plus the bearing\'s share, '
         f'through the drivetrain): **{held[0].engine_torque:.3f} N m** at rest, '
@@ -324,10 +621,15 @@ def write_report(p: MonowheelParams, out: Path, *, name: str,
         'compiling the batch kernel).',
         '',
         f'- This vehicle: peak forward tilt **{math.degrees(manoeuvre.forward[my, me]):.1f} '
-        f'deg**, peak backward swing **{math.degrees(manoeuvre.backward[my, me]):.1f} deg**.',
+        f'deg**, peak backward swing **{math.degrees(manoeuvre.backward[my, me]):.1f} deg**; '
+        f'its tyre {_tyre(_kind(manoeuvre, my, me), manoeuvre.departed[my, me])}.',
         f'- Of {int(np.isfinite(manoeuvre.forward).sum())} designs of the grid, '
         f'{int((peaks > math.pi / 2).sum())} swing the frame past horizontal and '
-        f'{int((peaks > math.pi).sum())} take it over the top in this manoeuvre.',
+        f'{int((peaks > math.pi).sum())} take it over the top in this manoeuvre; '
+        f'{int(manoeuvre.slid.sum())} slid and {int(manoeuvre.lifted.sum())} lifted off '
+        '(their tyre left rolling: their peaks are those of a sliding or flying vehicle'
+        + (f', the first at t = {np.nanmin(manoeuvre.departed):.3f} s'
+           if np.isfinite(manoeuvre.departed).any() else '') + ').',
         '',
         '![manoeuvre map](manoeuvre_map.png)',
         '',
@@ -343,10 +645,27 @@ def write_report(p: MonowheelParams, out: Path, *, name: str,
         f'turns faster than **{friction.lift_off_rate:.2f} rad/s**.',
         '',
     ]
+    if p.road_grade != 0.0:
+        lines += [f'On this vehicle file\'s road_grade ({_deg(p.road_grade)}): the cruise, top '
+                  'speed and simulated limits; the saddle-node and quasi-static friction '
+                  'limits are those of a flat road.', '']
+    lines += _gradeability(p, climb_speed, v_top)
+    lines += _hill_lines(p, min(mus) if mus else None)
+    lines += _brake_limit_lines(p, mus, v_top, rounds)
+    map_lines, map_figure = _brake_map_lines(p, out, brake_map_side, v_top)
+    lines += map_lines
+    figures.append(map_figure)
     lines += ['Figures: ' + ', '.join(figures), '']
     path = out / 'report.md'
     path.write_text('\n'.join(lines), encoding='utf-8')
     return path
+
+
+def _kind(result: ManoeuvreMap, i: int, j: int) -> str:
+    """Return 'rolled', 'slid' or 'lifted off' for cell (i, j) of a manoeuvre map."""
+    if result.lifted[i, j]:
+        return 'lifted off'
+    return 'slid' if result.slid[i, j] else 'rolled'
 
 
 def _check_writable(folder: Path) -> None:
@@ -451,6 +770,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument('--grid', type=int, default=41, metavar='N',
                         help='N x N vehicles for the simulated manoeuvre map, 2 to 400 '
                         '(default: %(default)s)')
+    parser.add_argument('--climb-speed', type=float, default=WALKING_PACE, metavar='V',
+                        help='speed of the gradeability\'s headline climb [m/s] (default: '
+                        '%(default)s, walking pace)')
+    parser.add_argument('--mu', type=float, nargs='+', default=None, metavar='MU',
+                        help='road friction coefficients (static) of the braking limits; '
+                        'kinetic at the vehicle\'s ratio (default: the vehicle\'s and '
+                        + ', '.join(f'{m:g}' for m in ROAD_FRICTION) + ')')
+    parser.add_argument('--brake-map', type=int, default=10, metavar='N',
+                        help='N x N cells of the hard brake\'s map over friction and speed, 2 '
+                        'to 60 (default: %(default)s)')
     parser.add_argument('--workers', type=int, default=None, metavar='N',
                         help='run the batch on a Dask LocalCluster of N worker processes on '
                         'this machine (127.0.0.1)')
@@ -481,8 +810,18 @@ def main(argv: Sequence[str] | None = None) -> int:
         return _monte_carlo(args)
     if not 2 <= args.grid <= 400:
         parser.error(f'--grid: must be between 2 and 400, got {args.grid}')
+    if not 2 <= args.brake_map <= 60:
+        parser.error(f'--brake-map: must be between 2 and 60, got {args.brake_map}')
     try:
         p = load_vehicle(args.params, args.node_name) if args.params else MonowheelParams()
+        v_rev = p.max_engine_speed * p.wheel_radius / p.engine_ratio
+        if not (math.isfinite(args.climb_speed) and 0.0 <= args.climb_speed <= v_rev):
+            raise ValueError(f'--climb-speed: must be between 0 and the rev limiter\'s speed '
+                             f'{v_rev:.6g} m/s, got {args.climb_speed!r}')
+        for mu in args.mu or ():
+            if not (math.isfinite(mu) and 0.0 < mu <= 5.0):
+                raise ValueError(f'--mu: each must be in (0, 5] (friction_coefficient\'s '
+                                 f'range), got {mu!r}')
         for name in args.sweep:
             if name not in p.to_dict():
                 raise ParameterError(f'{name}: unknown vehicle parameter for --sweep')
@@ -500,7 +839,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                 else partial(distributed.simulate_distributed, client=client))
             path = write_report(p, args.out, name=str(args.params or 'default vehicle'),
                                 sweep=tuple(args.sweep), rounds=args.rounds, grid=args.grid,
-                                simulate=simulate)
+                                simulate=simulate, climb_speed=args.climb_speed,
+                                mus=args.mu, brake_map_side=args.brake_map)
     except OSError as exc:
         print(f'analyze: error: writing the report into {args.out} failed: '
               f'{exc.strerror or exc}', file=sys.stderr)

@@ -65,19 +65,21 @@ class VehicleDrawing(NamedTuple):
     spokes: tuple[tuple[float, float], ...]
 
 
-def vehicle_drawing(params: MonowheelParams, x: float, theta1: float, theta2: float
-                    ) -> VehicleDrawing:
+def vehicle_drawing(params: MonowheelParams, x: float, theta1: float, theta2: float,
+                    clearance: float = 0.0) -> VehicleDrawing:
     """Return the drawn vehicle's points with the wheel centre at ``x`` [m] along the road.
 
-    The same geometry as sim_node's ``markers``: G1 = O + rho1 (cos phi, -sin phi) with
-    phi = alpha + theta1, and a rim point at angle a = theta2 + i pi/2 at
+    The same geometry as sim_node's ``markers``: the centre O at height R + ``clearance``
+    [m] (the tyre's lowest point above the road, 0 in contact), G1 = O + rho1 (cos phi,
+    -sin phi) with phi = alpha + theta1, and a rim point at angle a = theta2 + i pi/2 at
     O + R (-sin a, -cos a) (a rotation by a about +y of the point below the centre).
     """
     R, rho1 = params.wheel_radius, params.body_cog_distance
+    z = R + clearance
     phi = params.body_cog_angle + theta1
-    spokes = tuple((x - R * math.sin(a), R - R * math.cos(a))
+    spokes = tuple((x - R * math.sin(a), z - R * math.cos(a))
                    for a in (theta2 + 0.5 * math.pi * i for i in range(4)))
-    return VehicleDrawing((x, R), (x + rho1 * math.cos(phi), R - rho1 * math.sin(phi)), spokes)
+    return VehicleDrawing((x, z), (x + rho1 * math.cos(phi), z - rho1 * math.sin(phi)), spokes)
 
 
 class AnimationError(ValueError):
@@ -151,6 +153,8 @@ def animate_run(data: RunData, params: MonowheelParams, out: Path, title: str, *
     theta1 = np.interp(times, data.t, data.state[:, 0])
     theta2 = np.interp(times, data.t, data.state[:, 1])
     x = np.interp(times, data.t, data.x)
+    lift = (np.zeros_like(times) if data.clearance is None
+            else np.interp(times, data.t, data.clearance))
     speed = np.interp(times, data.t, data.speed)
     held = np.clip(np.searchsorted(data.t, times, side='right') - 1, 0, len(data.t) - 1)
     ce, cb = data.engine_torque[held], data.brake_torque[held]
@@ -192,8 +196,9 @@ def animate_run(data: RunData, params: MonowheelParams, out: Path, title: str, *
         first = math.floor((ox - half) / ROAD_MARK_M)
         road = ROAD_MARK_M * np.arange(first, first + int(2 * half / ROAD_MARK_M) + 2)
         marks.set_data(road, np.zeros_like(road))
-        tyre.center = (ox, R)
-        drawing = vehicle_drawing(params, ox, float(theta1[k]), float(theta2[k]))
+        drawing = vehicle_drawing(params, ox, float(theta1[k]), float(theta2[k]),
+                                  float(lift[k]))
+        tyre.center = drawing.centre
         sx: list[float] = []
         sz: list[float] = []
         for ex, ez in drawing.spokes:

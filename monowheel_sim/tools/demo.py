@@ -21,7 +21,9 @@ into a rosbag2 bag (MCAP) with the ``record`` tool's recorder
 :func:`~monowheel_sim.tools.plot.plot_run`), the bag's copy with ``/tf`` and the URDF for a 3D
 view (``scene/``, :func:`~monowheel_sim.tools.scene.add_scene`) and a summary table (printed,
 and ``summary.txt``) into a fresh run directory, whose path it prints. Headless; the sim runs
-faster than real time.
+faster than real time. The summary says whether the tyre left rolling (how often and how long
+it slid and flew, from the bag's ``tyre_contact``, else ``odom`` against ``joint_states``) and
+what the controller counted and did about it.
 
 The default profile pulls away, cruises at 4 and 8 m/s, runs towards top speed and then
 asks for a hard stop (set-point 0) that, without the controller's supervisor, would loop the
@@ -49,6 +51,7 @@ import time
 from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
 from ..config.controller import ControllerOptions, render_controller_file
 from ..config.run_files import load_run_vehicle
@@ -82,6 +85,7 @@ TOPICS: dict[str, str] = {
     '/odom': 'nav_msgs/msg/Odometry',
     '/wheel_pose': 'geometry_msgs/msg/PoseStamped',
     '/contact_wrench': 'geometry_msgs/msg/WrenchStamped',
+    '/tyre_contact': 'sensor_msgs/msg/JointState',
     '/diagnostics': 'diagnostic_msgs/msg/DiagnosticArray',
     '/clock': 'rosgraph_msgs/msg/Clock',
 }
@@ -362,6 +366,10 @@ def summary_rows(data: DemoData, params: MonowheelParams, max_frame_angle: float
     psi = np.abs(frame_angle(params.body_cog_angle, data.state[:, 0]))
     ctl = next((v for k, v in data.diagnostics.items() if k.endswith(': control')), {})
     peak = float(np.max(psi))
+    # NaN where the tyre did not roll (the margin of static friction is a rolling tyre's).
+    rolling_margin = data.slip_margin[np.isfinite(data.slip_margin)]
+    margin = (f'{np.max(rolling_margin):.3f} (|Fx|/(mu Fy) while rolling, slips at 1)'
+              if rolling_margin.size else 'n/a (no contact_wrench while rolling)')
     return [
         ('sim time', f'{data.t[-1]:.1f} s'),
         # The steady top speed; the rev limiter bounds the engine speed relative to the frame,
@@ -373,13 +381,59 @@ def summary_rows(data: DemoData, params: MonowheelParams, max_frame_angle: float
         ('peak frame angle', f'{math.degrees(peak):.1f} deg (limit '
                              f'{math.degrees(max_frame_angle):.0f} deg)'
                              + (' OVERTURNED' if peak > 0.5 * math.pi else '')),
-        ('peak slip margin', f'{np.max(data.slip_margin):.3f} (|Fx|/(mu Fy), slips at 1)'),
+        ('peak slip margin', margin),
+        *tyre_rows(data),
         ('energy used (engine)', f'{np.sum(np.clip(engine_power, 0, None) * dt) / 1e3:.1f} kJ'),
         ('energy braked (brake)', f'{np.sum(brake_power * dt) / 1e3:.1f} kJ'),
         ('state samples missing', missing_row(data)),
         ('supervisor interventions', f'{ctl.get("supervisor_interventions_total", "n/a")} of '
                                      f'{ctl.get("updates_total", "n/a")} updates'),
         ('actuator saturations', f'{ctl.get("saturations_total", "n/a")} updates'),
+        ('controller traction', f'saw {ctl.get("skids_total", "n/a")} skids, '
+                                f'{ctl.get("wheel_spins_total", "n/a")} wheel-spins, '
+                                f'{ctl.get("flights_total", "n/a")} flights; reacted in '
+                                f'{ctl.get("traction_interventions_total", "n/a")} updates'),
+    ]
+
+
+def contact_spells(t: npt.NDArray[np.float64], contact: npt.NDArray[np.str_], mode: str
+                   ) -> tuple[int, float]:
+    """Return how often the tyre entered ``mode`` and for how long in all [s].
+
+    A sample's mode holds until the next sample (the switch lies between them; the last sample
+    counts for nothing), so the time is the sum of the sample steps that start in the mode.
+    """
+    inside = contact == mode
+    entered = int(inside[0]) + int(np.count_nonzero(inside[1:] & ~inside[:-1]))
+    steps = np.diff(t)
+    return entered, float(np.sum(steps[inside[:-1]]))
+
+
+def tyre_rows(data: DemoData) -> list[tuple[str, str]]:
+    """Return the summary's rows on the tyre: did it leave rolling, how far, how often.
+
+    From the bag's ``tyre_contact`` (the sim's own contact mode), or without it from ``odom``
+    against ``joint_states`` (:func:`~monowheel_sim.tools.plot.read_bag`); says which, and
+    that nothing is known without either.
+    """
+    if data.contact is None or data.slip_speed is None or data.clearance is None:
+        return [('tyre contact', 'not known (the bag has neither tyre_contact nor odom): '
+                                 'the distance and speeds assume rolling')]
+    source = ('tyre_contact' if any(k.rsplit('/', 1)[-1] == 'tyre_contact' for k in data.counts)
+              else 'odom against joint_states')
+    n = len(data.contact)
+    slid, slid_s = contact_spells(data.t, data.contact, 'sliding')
+    flew, flew_s = contact_spells(data.t, data.contact, 'flight')
+    if not slid and not flew:
+        text = f'rolled throughout ({n} samples, {source})'
+    else:
+        first = data.t[np.argmax(data.contact != 'rolling')]
+        text = (f'left rolling at {first:.2f} s: sliding {slid} times, {slid_s:.2f} s; flight '
+                f'{flew} times, {flew_s:.2f} s ({n} samples, {source})')
+    return [
+        ('tyre contact', text),
+        ('peak slip speed', f'{np.max(np.abs(data.slip_speed)):.3f} m/s (|x\' - R theta2\'|)'),
+        ('peak clearance', f'{1e3 * np.max(data.clearance):.1f} mm'),
     ]
 
 

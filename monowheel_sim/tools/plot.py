@@ -20,18 +20,25 @@ Example::
     plot run.csv --animate --speedup 2 --out run.gif       # the vehicle moving, to scale
 
 One PNG with five panels over time: speed (and the ``cmd_vel`` set-point if recorded), frame
-angle, engine and brake couples, contact forces with the slip margin |Fx|/(mu Fy), and energy
-(the vehicle's mechanical energy and the work the engine delivered). From a bag the state comes
-from ``joint_states``, the forces from ``contact_wrench``, the engine's couple and speed from
-``powertrain_states`` (what the sim applied: after its envelope, the command timeout and in
-any variant) and the brake's limit from ``cmd_brake`` held and clamped to its range; the
-vehicle (``--params``, default: the built-in one) gives mu, R and the energy. A bag without
-``powertrain_states`` (recorded without it, or before sim_node published it) gets the engine
-couple from the frame joint's effort through the drivetrain of ``--params``; the couples panel
-names the source. (A sim_node from before the powertrain had no drivetrain losses: give its
-bags a vehicle file with ``drivetrain_efficiency: 1.0``.) Time is sim
-time from the messages: the header stamps of stamped topics, and for the unstamped commands
-the sim time at which they were published (see :func:`read_bag`), not the bag's receive times.
+angle, engine and brake couples, contact forces with the slip margin |Fx|/(mu_s Fy), and energy
+(the vehicle's mechanical energy and the work the engine delivered); with the tyre's contact
+known, a sixth panel (the slip speed and the clearance), and every panel shaded where the tyre
+slides or flies. From a bag the state comes from ``joint_states``, the forces from
+``contact_wrench``, the engine's couple and speed from ``powertrain_states`` (what the sim
+applied: after its envelope, the command timeout and in any variant) and the brake's limit from
+``cmd_brake`` held and clamped to its range; the vehicle (``--params``, default: the built-in
+one) gives mu, R and the energy. A bag without ``powertrain_states`` (recorded without it, or
+before sim_node published it) gets the engine couple from the frame joint's effort through the
+drivetrain of ``--params``; the couples panel names the source. (A sim_node from before the
+powertrain had no drivetrain losses: give its bags a vehicle file with
+``drivetrain_efficiency: 1.0``.) The tyre's contact (mode, slip, slip speed, clearance) comes
+from ``tyre_contact``; in a bag without it, from ``odom``: the slip speed is its twist.x - R *
+theta2_dot (``wheel_joint``), exact, the clearance its pose.z - R, and the mode flight where the
+clearance is above 0 or ``contact_wrench`` is zero, sliding where the slip speed is not 0, else
+rolling. The wheel centre's position and speed are then R * theta2 + slip and R * theta2_dot +
+slip_speed. Time is sim time from the messages: the header stamps of stamped topics, and for the
+unstamped commands the sim time at which they were published (see :func:`read_bag`), not the
+bag's receive times.
 """
 
 from __future__ import annotations
@@ -48,9 +55,10 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from ..config.description import FRAME_JOINT, WHEEL_JOINT
+from ..config.description import FRAME_JOINT, TYRE_CONTACT_NAMES, TYRE_CONTACT_TOPIC, WHEEL_JOINT
 from ..config.run_files import load_run_vehicle
 from ..model import MonowheelModel, MonowheelParams, ParameterError, limit_couples
+from ..model.dynamics import CONTACT_NAMES
 from ..model.measures import slip_margin
 from .bagio import BagError, BagMessage, decoder, read_messages
 
@@ -75,6 +83,12 @@ class RunData:
     topics at each publish boundary with one stamp, so each is a sample lost between the sim
     and the bag: a subscriber that fell more than the publisher's depth behind); the series
     hold their previous sample over such a stamp.
+
+    The tyre's contact, on the times ``t``, where the source has it (else None): ``slip_speed``
+    [m/s] (x' - R theta2', 0 while rolling), ``clearance`` [m] (0 in contact) and ``contact``
+    (an array of ``'rolling'``, ``'sliding'``, ``'flight'``). ``x`` and ``speed`` are the wheel
+    centre's position along the road and its rate dx/dt. ``slip_margin`` is NaN where the tyre
+    does not roll.
     """
 
     t: Array
@@ -94,6 +108,9 @@ class RunData:
     diagnostics: dict[str, dict[str, str]] = field(default_factory=dict)
     engine_source: str = "simulate's CSV"
     missing: dict[str, int] = field(default_factory=dict)
+    slip_speed: Array | None = None
+    clearance: Array | None = None
+    contact: npt.NDArray[np.str_] | None = None
 
     @property
     def slip_t(self) -> Array:
@@ -101,8 +118,33 @@ class RunData:
         return self.force_t
 
 
+#: The tyre's contact modes, as simulate's CSV writes them (dynamics.CONTACT_NAMES).
+CONTACT_MODES = ('rolling', 'sliding', 'flight')
+
+
+def contact_intervals(t: Array, contact: npt.NDArray[np.str_]) -> dict[str, list[tuple[float,
+                                                                                      float]]]:
+    """Return, for ``'sliding'`` and ``'flight'``, the intervals [s] the tyre spent in them.
+
+    A mode holds from the first sample in it to the next sample in another mode (the switch
+    lies between them), or to the last sample.
+    """
+    out: dict[str, list[tuple[float, float]]] = {'sliding': [], 'flight': []}
+    n = len(t)
+    i = 0
+    while i < n:
+        j = i
+        while j + 1 < n and contact[j + 1] == contact[i]:
+            j += 1
+        mode = str(contact[i])
+        if mode in out:
+            out[mode].append((float(t[i]), float(t[min(j + 1, n - 1)])))
+        i = j + 1
+    return out
+
+
 #: The state topics sim_node publishes at each publish boundary, all with the boundary's stamp.
-STAMPED_STATE = ('joint_states', 'powertrain_states', 'contact_wrench')
+STAMPED_STATE = ('joint_states', 'powertrain_states', 'contact_wrench', TYRE_CONTACT_TOPIC)
 
 
 def _missing_stamps(messages: dict[str, list[Any]]) -> dict[str, int]:
@@ -219,7 +261,7 @@ def read_bag(path: Path, params: MonowheelParams, t0_ns: int | None = None,
     counts: dict[str, int] = {}
     diagnostics: dict[str, dict[str, str]] = {}
     wanted = {'joint_states', 'powertrain_states', 'cmd_vel', 'cmd_torque', 'cmd_brake',
-              'contact_wrench', 'diagnostics'}
+              'contact_wrench', 'odom', TYRE_CONTACT_TOPIC, 'diagnostics'}
     for m in messages:
         counts[m.topic] = counts.get(m.topic, 0) + 1
         name = m.topic.rsplit('/', 1)[-1]
@@ -258,6 +300,12 @@ def read_bag(path: Path, params: MonowheelParams, t0_ns: int | None = None,
         rows.append((m.position[i], m.position[j], m.velocity[i], m.velocity[j]))
         frame_effort.append(float(m.effort[i]) if len(m.effort) == len(m.name) else 0.0)
     state = np.array(rows, dtype=float)
+    r = params.wheel_radius
+    wrench = series.get('contact_wrench', [])
+    tyre = _tyre(t, state, series.get(TYRE_CONTACT_TOPIC, []), series.get('odom', []), wrench,
+                 r)
+    # The whole state (rolling, slip 0, without odom) for the model's energy and couples.
+    full = state if tyre is None else np.column_stack([state, tyre.loose])
 
     def held(name: str, get: Any) -> Array:
         items = series.get(name, [])
@@ -293,34 +341,129 @@ def read_bag(path: Path, params: MonowheelParams, t0_ns: int | None = None,
         ce = np.array([a for a, _ in applied], dtype=float)
         source = 'cmd_torque through the limits'
         if any(frame_effort):
-            ce = _engine_from_efforts(model, state, np.array(frame_effort), ce, cb)
+            ce = _engine_from_efforts(model, full, np.array(frame_effort), ce, cb)
             source = "the frame joint's effort"
         power = ce * np.array([model.engine_speed(tuple(row)) for row in state])
-    wrench = series.get('contact_wrench', [])
     force_t = np.array([s for s, _ in wrench], dtype=float)
     fx = np.array([m.wrench.force.x for _, m in wrench], dtype=float)
     fy = np.array([m.wrench.force.z for _, m in wrench], dtype=float)
     slip = slip_margin(params.friction_coefficient, fx, fy)
-    energy, work = _energy_and_work(model, t, state, ce, cb, power)
-    r = params.wheel_radius
-    return RunData(t, state, r * state[:, 3], r * state[:, 1], setpoint, ce, cb, force_t, fx,
-                   fy, slip, energy, work, counts, diagnostics, source, missing)
+    energy, work = _energy_and_work(model, t, full, ce, cb, power)
+    if tyre is None:
+        return RunData(t, state, r * state[:, 3], r * state[:, 1], setpoint, ce, cb, force_t,
+                       fx, fy, slip, energy, work, counts, diagnostics, source, missing)
+    # The rolling tyre's share of static friction: undefined where it slides or flies.
+    at = np.clip(np.searchsorted(t, force_t, side='right') - 1, 0, len(t) - 1)
+    slip = np.where(tyre.contact[at] == 'rolling', slip, math.nan)
+    return RunData(t, state, r * state[:, 3] + tyre.loose[:, 1],
+                   r * state[:, 1] + tyre.loose[:, 0], setpoint, ce, cb, force_t, fx, fy, slip,
+                   energy, work, counts, diagnostics, source, missing, tyre.loose[:, 1],
+                   tyre.loose[:, 2], tyre.contact)
+
+
+@dataclass(frozen=True)
+class _Tyre:
+    """The tyre's contact from a bag: ``loose`` (n, 4) and ``contact`` (n,) on the times t.
+
+    ``loose`` rows are (slip [m], slip_speed [m/s], clearance [m], clearance_rate [m/s]), the
+    last four values of the model's state.
+    """
+
+    loose: Array
+    contact: npt.NDArray[np.str_]
+
+
+def _from_tyre_contact(msg: Any) -> tuple[tuple[float, float, float, float], str] | None:
+    """Return ((slip, slip_speed, clearance, clearance_rate), mode) of a ``tyre_contact``.
+
+    None if an entry is missing or the mode's code is not one of the model's.
+    """
+    try:
+        names = list(msg.name)
+        i, j, k = (names.index(n) for n in TYRE_CONTACT_NAMES)
+        code = float(msg.position[k])
+        mode = CONTACT_NAMES.get(int(code)) if code.is_integer() else None
+        if mode is None:
+            return None
+        return ((float(msg.position[i]), float(msg.velocity[i]), float(msg.position[j]),
+                 float(msg.velocity[j])), mode)
+    except (ValueError, IndexError, OverflowError):
+        return None
+
+
+def _from_odom(msg: Any, theta2: float, theta2_dot: float, wrench: Any, r: float
+               ) -> tuple[tuple[float, float, float, float], str]:
+    """Return ((slip, slip_speed, clearance, clearance_rate), mode) from an ``odom``.
+
+    slip = pose.x - R theta2, slip_speed = twist.x - R theta2_dot (exact: 0 while rolling),
+    clearance = pose.z - R (0 if below) and its rate twist.z. Mode: flight where the clearance
+    or its rate is above 0 or the contact wrench at the stamp is zero, sliding where the slip
+    speed is not 0, else rolling.
+    """
+    pos, vel = msg.pose.pose.position, msg.twist.twist.linear
+    loose = (float(pos.x) - r * theta2, float(vel.x) - r * theta2_dot,
+             max(float(pos.z) - r, 0.0), float(vel.z))
+    free = wrench is not None and wrench.wrench.force.x == 0.0 and wrench.wrench.force.z == 0.0
+    if loose[2] > 0.0 or loose[3] > 0.0 or free:
+        return loose, 'flight'
+    return loose, ('sliding' if loose[1] != 0.0 else 'rolling')
+
+
+def _tyre(t: Array, state: Array, contact: list[tuple[float, Any]],
+          odom: list[tuple[float, Any]], wrench: list[tuple[float, Any]],
+          r: float) -> _Tyre | None:
+    """Return the tyre's contact at the times ``t`` of the states, None if the bag has none.
+
+    From the ``tyre_contact`` message at each state's stamp (sim_node's own state and mode),
+    else from the ``odom`` message at it (:func:`_from_odom`). A state with neither at its
+    stamp (the recording's edges, a lost sample) holds the values before it (rolling, slip 0,
+    before the first).
+    """
+    if not contact and not odom:
+        return None
+    contact_at, odom_at, wrench_at = dict(contact), dict(odom), dict(wrench)  # by time [s]
+    loose = np.zeros((len(t), 4))
+    modes = np.empty(len(t), dtype='<U7')
+    last: tuple[tuple[float, float, float, float], str] = ((0.0, 0.0, 0.0, 0.0), 'rolling')
+    for k, tk in enumerate(t):
+        msg = contact_at.get(float(tk))
+        got = _from_tyre_contact(msg) if msg is not None else None
+        if got is None and float(tk) in odom_at:
+            got = _from_odom(odom_at[float(tk)], state[k, 1], state[k, 3],
+                             wrench_at.get(float(tk)), r)
+        if got is not None:
+            last = got
+        loose[k], modes[k] = last
+    return _Tyre(loose, modes)
 
 
 def read_csv(path: Path) -> RunData:
-    """Read the offline CSV of ``simulate`` (columns ``simulate.COLUMNS``)."""
-    from .simulate import COLUMNS
+    """Read the offline CSV of ``simulate`` (columns ``simulate.COLUMNS``).
+
+    The tyre's columns (``simulate.CONTACT_COLUMNS``: slip_speed, clearance, contact) are read
+    where present; a CSV of a simulate from before them has the others only (a rolling tyre).
+    """
+    from .simulate import BASE_COLUMNS, CONTACT_COLUMNS
 
     try:
         with path.open(encoding='utf-8') as f:
             reader = csv.reader(f)
             header = next(reader, None)
-            if header is None or any(c not in header for c in COLUMNS):
-                msg = f'{path}: not a simulate CSV (expected the columns {", ".join(COLUMNS)})'
+            if header is None or any(c not in header for c in BASE_COLUMNS):
+                msg = (f'{path}: not a simulate CSV (expected the columns '
+                       f'{", ".join(BASE_COLUMNS)})')
                 raise BagError(msg)
-            data = np.array([[float(v) for v in row] for row in reader if row], dtype=float)
+            rows = [row for row in reader if row]
+        numeric = [c for c in header if c != 'contact']
+        index = [header.index(c) for c in numeric]
+        data = np.array([[float(row[i]) for i in index] for row in rows], dtype=float)
+        contact = (np.array([row[header.index('contact')] for row in rows], dtype='<U7')
+                   if 'contact' in header else None)
     except (OSError, UnicodeDecodeError) as exc:
         msg = f'{path}: cannot read ({exc})'
+        raise BagError(msg) from None
+    except IndexError:
+        msg = f'{path}: a row of the CSV has fewer values than its header'
         raise BagError(msg) from None
     except ValueError as exc:
         if isinstance(exc, BagError):
@@ -330,27 +473,80 @@ def read_csv(path: Path) -> RunData:
     if data.size == 0:
         msg = f'{path}: the CSV has no rows'
         raise BagError(msg)
-    col = {name: data[:, header.index(name)] for name in COLUMNS}
+    if contact is not None:
+        unknown = sorted(set(contact.tolist()) - set(CONTACT_MODES))
+        if unknown:
+            msg = (f'{path}: unknown contact mode {unknown[0]!r} in the CSV (expected '
+                   f'{", ".join(CONTACT_MODES)})')
+            raise BagError(msg)
+    col = {name: data[:, numeric.index(name)] for name in numeric}
     t = col['time']
     state = np.column_stack([col['theta1'], col['theta2'], col['theta1_dot'],
                              col['theta2_dot']])
+    tyre = {name: col.get(name) for name in CONTACT_COLUMNS if name != 'contact'}
     return RunData(t, state, col['speed'], col['x'], np.full_like(t, math.nan),
                    col['engine_torque'], col['brake_torque'], t, col['fx'], col['fy'],
-                   col['slip_margin'], col['energy'], col['work'], {'csv rows': len(t)})
+                   col['slip_margin'], col['energy'], col['work'], {'csv rows': len(t)},
+                   slip_speed=tyre['slip_speed'], clearance=tyre['clearance'], contact=contact)
+
+
+#: Shading of the contact modes in every panel: (colour, opacity, legend label).
+SHADES = {'sliding': ('C1', 0.18, 'tyre sliding'), 'flight': ('C4', 0.25, 'tyre in flight')}
+
+
+def _shade(ax: Any, intervals: dict[str, list[tuple[float, float]]]) -> None:
+    """Shade the sliding and flight intervals [s] of ``ax`` (labelled once per mode)."""
+    for mode, spans in intervals.items():
+        colour, alpha, label = SHADES[mode]
+        for k, (a, b) in enumerate(spans):
+            ax.axvspan(a, b, color=colour, alpha=alpha, lw=0, label=label if k == 0 else None)
+
+
+def _tyre_panel(ax: Any, data: RunData, intervals: dict[str, list[tuple[float, float]]]
+                ) -> None:
+    """Draw the slip speed [m/s] and the clearance [mm] with the contact modes shaded."""
+    if data.slip_speed is not None:
+        ax.plot(data.t, data.slip_speed, color='C0', label="slip speed x' - R*theta2'")
+    ax.axhline(0.0, color='0.6', lw=0.5)
+    ax.set_ylabel('slip speed [m/s]\n(> 0: skidding)')
+    lines = ax.get_lines()[:1] if data.slip_speed is not None else []
+    if data.clearance is not None:
+        ax2 = ax.twinx()
+        ax2.plot(data.t, 1e3 * data.clearance, color='C3', label='clearance')
+        ax2.set_ylabel('clearance [mm]')
+        ax2.set_ylim(bottom=0.0)
+        lines = lines + ax2.get_lines()
+    handles = lines + [h for h in ax.patches if h.get_label() and
+                       not str(h.get_label()).startswith('_')]
+    if data.contact is not None and not any(intervals.values()):
+        ax.set_title('the tyre rolled throughout', fontsize='small', loc='right')
+    ax.legend(handles, [str(h.get_label()) for h in handles], loc='upper left')
 
 
 def plot_run(data: RunData, path: Path, title: str, *,
              max_frame_angle: float | None = None) -> None:
-    """Write the five-panel figure (speed, frame angle, couples, forces, energy) to ``path``."""
+    """Write the figure (speed, frame angle, couples, forces, [tyre,] energy) to ``path``.
+
+    With the tyre's contact known (``data.contact``, ``slip_speed`` or ``clearance``), a panel
+    of the slip speed and the clearance comes before the energy, and every panel is shaded
+    where the tyre slides or flies.
+    """
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(5, 1, figsize=(9, 12.5), sharex=True, constrained_layout=True)
+    tyre = data.contact is not None or data.slip_speed is not None or data.clearance is not None
+    intervals = (contact_intervals(data.t, data.contact) if data.contact is not None
+                 else {'sliding': [], 'flight': []})
+    n = 6 if tyre else 5
+    fig, axes = plt.subplots(n, 1, figsize=(9, 2.5 * n), sharex=True, constrained_layout=True)
     ax = axes[0]
     if np.any(np.isfinite(data.setpoint)):
         ax.plot(data.t, data.setpoint, color='0.5', ls='--', label='set-point (cmd_vel)')
-    ax.plot(data.t, data.speed, color='C0', label='speed R*theta2\'')
+    ax.plot(data.t, data.speed, color='C0', label="speed dx/dt")
+    if data.slip_speed is not None and np.any(data.slip_speed != 0.0):
+        ax.plot(data.t, data.speed - data.slip_speed, color='C9', ls=':', lw=1.0,
+                label="rim speed R*theta2'")
     ax.set_ylabel('speed [m/s]')
     ax.legend(loc='upper left')
     ax.set_title(title)
@@ -380,19 +576,27 @@ def plot_run(data: RunData, path: Path, title: str, *,
     ax.set_ylabel('contact force [N]')
     ax2 = ax.twinx()
     slip = np.where(np.isfinite(data.slip_margin), data.slip_margin, np.nan)
-    ax2.plot(data.force_t, slip, color='C5', label='slip margin |Fx|/(mu Fy)')
-    ax2.axhline(1.0, color='C3', ls=':', label='tyre slips')
+    ax2.plot(data.force_t, slip, color='C5', label='slip margin |Fx|/(mu_s Fy)'
+             + (', rolling' if tyre else ''))
+    ax2.axhline(1.0, color='C3', ls=':', label='tyre slides')
     ax2.set_ylabel('slip margin [1]')
     ax2.set_ylim(bottom=0.0)
     lines = ax.get_lines() + ax2.get_lines()
     ax.legend(lines, [str(ln.get_label()) for ln in lines], loc='upper left')
 
-    ax = axes[4]
+    ax = axes[-1]
     ax.plot(data.t, data.energy / 1e3, color='C0', label='mechanical energy')
     ax.plot(data.t, data.work / 1e3, color='C2', ls='--', label='engine work')
     ax.set_ylabel('energy [kJ]')
     ax.set_xlabel('time [s]')
     ax.legend(loc='upper left')
+
+    if tyre:
+        _shade(axes[4], intervals)
+        _tyre_panel(axes[4], data, intervals)
+    for other in axes:
+        if not tyre or other is not axes[4]:
+            _shade(other, intervals)  # after their legends: the tyre panel's names the shades
     fig.savefig(path, dpi=100)
     plt.close(fig)
 

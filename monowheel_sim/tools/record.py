@@ -82,6 +82,7 @@ PACKAGE_TYPES: dict[str, tuple[str, ...]] = {
     'odom': ('nav_msgs/msg/Odometry',),
     'wheel_pose': ('geometry_msgs/msg/PoseStamped',),
     'contact_wrench': ('geometry_msgs/msg/WrenchStamped',),
+    'tyre_contact': ('sensor_msgs/msg/JointState',),
     'markers': ('visualization_msgs/msg/MarkerArray',),
     '/diagnostics': ('diagnostic_msgs/msg/DiagnosticArray',),
     '/tf': ('tf2_msgs/msg/TFMessage',),

@@ -113,6 +113,9 @@ class Stepper:
         self.timeout_steps = 0
         self.set_timeout(cmd_timeout)
         self.last_request: tuple[float, float] = (0.0, 0.0)
+        # Whether the last step ended at ``state`` with ``last_request`` and this model: the
+        # next step with the same couples needs no new decision of the tyre's contact mode.
+        self._checked = False
         self.failure: str | None = None  # set when the state became non-finite: frozen
         self.rejected = 0
 
@@ -189,7 +192,7 @@ class Stepper:
         cb_held, cb_end = self.brake.window(self.timeout_steps)
         k0 = k = self.k
         k_stop = k0 + n
-        x, request = self.state, self.last_request
+        x, request, checked = self.state, self.last_request, self._checked
         try:
             while k < k_stop:
                 ce = ce_held if k < ce_end else 0.0
@@ -200,13 +203,15 @@ class Stepper:
                 # The limits act inside the step (clamping here first would lose the instant
                 # at which a bound changes within it, e.g. the engine speed coming back below
                 # the rev limiter).
-                new = advance(model, x, ce, cb, dt)
+                new = advance(model, x, ce, cb, dt, not checked or (ce, cb) != request)
+                # All 8: the contact's coordinates too (slip, slip speed, clearance, its rate).
                 if not (isfinite(new[0]) and isfinite(new[1]) and isfinite(new[2])
-                        and isfinite(new[3])):
+                        and isfinite(new[3]) and isfinite(new[4]) and isfinite(new[5])
+                        and isfinite(new[6]) and isfinite(new[7])):
                     self.failure = (f'step {k} (t = {k * dt:.6f} s): non-finite state '
                                     f'{new!r}')
                     break
-                x, request = new, (ce, cb)
+                x, request, checked = new, (ce, cb), True
                 k += 1
         except (ArithmeticError, ValueError) as exc:
             self.failure = f'step {k} (t = {k * dt:.6f} s): {exc}'
@@ -222,6 +227,7 @@ class Stepper:
         if last >= cb_end > -math.inf:
             self.brake.timed_out = True
         self.k, self.state, self.last_request = k, x, request
+        self._checked = k > k0 or self._checked
         return k - k0
 
     def _run_compiled(self, n: int) -> int:
@@ -267,6 +273,7 @@ class Stepper:
         """Back to ``initial_state`` with commands cleared and any fault cleared; k continues."""
         self.state = self.model.check_state(initial_state)
         self.last_request = (0.0, 0.0)
+        self._checked = False
         self.failure = None
         for cmd in (self.torque, self.brake):
             cmd.value, cmd.received_step, cmd.timed_out, cmd.reported = 0.0, None, False, False
@@ -274,4 +281,5 @@ class Stepper:
     def set_model(self, model: MonowheelModel) -> None:
         """Use ``model`` (new vehicle parameters) from the next step on; the state is kept."""
         self.model = model
+        self._checked = False
         self._vehicle = None
