@@ -103,6 +103,11 @@ def test_monte_carlo_of_a_brake_from_speed(client: Any) -> None:
     below = brake_loop_probability(P, same, samples=40, seed=1, speed=v - 0.05)
     assert (above.hits, above.n, below.hits) == (40, 40, 0)
     assert above.probability == 1.0 and above.low > 0.9 and below.high < 0.1
+    assert (above.left_rolling, below.left_rolling) == (0, 0)  # loops, not skids
+    # On ice the locked brake skids: every stop leaves rolling, and none loops the rider.
+    ice = dataclasses.replace(P, friction_coefficient=0.1, kinetic_friction_coefficient=0.05)
+    skid = brake_loop_probability(ice, same, samples=8, seed=1, speed=3.0)
+    assert (skid.left_rolling, skid.hits, skid.hits_left_rolling) == (8, 0, 0)
     # A real spread: seeded, so the same draw gives the same answer, with the cluster too.
     spread = parse_distributions('body_cog_distance=normal:0.3:0.05, body_mass=uniform:60:100')
     one = brake_loop_probability(P, spread, samples=64, seed=7, speed=3.0)

@@ -230,6 +230,8 @@ class MonteCarloResult:
 
     ``probability`` = hits / n with its 95 % Wilson interval (``low``, ``high``); ``invalid``
     draws (parameter combinations the model refuses) were left out and are counted.
+    ``left_rolling`` of the n vehicles' tyres slid or lifted off during the brake (their
+    stops are skids, not the rolling model's), ``hits_left_rolling`` of the hits among them.
     """
 
     criterion: Criterion
@@ -241,6 +243,8 @@ class MonteCarloResult:
     probability: float
     low: float
     high: float
+    left_rolling: int = 0
+    hits_left_rolling: int = 0
 
 
 def _draw(base: MonowheelParams, distributions: Mapping[str, Distribution], n: int,
@@ -283,10 +287,11 @@ def brake_loop_probability(base: MonowheelParams, distributions: Mapping[str, Di
         msg = f'speed: must be finite and >= 0 m/s, got {speed!r}'
         raise ValueError(msg)
     vehicles, invalid = _draw(base, distributions, samples, seed)
-    hits = 0
+    hits = left = hits_left = 0
     if vehicles:
         batch = BatchModel(vehicles)
-        hanging = np.array([0.5 * math.pi - p.body_cog_angle for p in vehicles])
+        # Hanging on each vehicle's road: theta1 is measured from the road's normal.
+        hanging = np.array([0.5 * math.pi - p.body_cog_angle + p.road_grade for p in vehicles])
         x0 = np.zeros((batch.n, 4))
         x0[:, 0] = hanging
         x0[:, 3] = speed / np.array([p.wheel_radius for p in vehicles])
@@ -299,9 +304,11 @@ def brake_loop_probability(base: MonowheelParams, distributions: Mapping[str, Di
             run, extra = simulate_distributed, {'client': client, 'tasks': tasks}
         result = run(batch, duration, dt=dt, brake_torque=cb, initial_state=x0, every=every,
                      **extra)
-        hits = int(np.count_nonzero(result.maximum[:, 0] > hanging
-                                    + frame_angle_limit(criterion)))
+        hit = result.maximum[:, 0] > hanging + frame_angle_limit(criterion)
+        hits = int(np.count_nonzero(hit))
+        left = int(np.count_nonzero(~result.rolled))
+        hits_left = int(np.count_nonzero(hit & ~result.rolled))
     n = len(vehicles)
     low, high = wilson_interval(hits, n)
     return MonteCarloResult(criterion, speed, brake_torque, n, hits, invalid,
-                            hits / n if n else math.nan, low, high)
+                            hits / n if n else math.nan, low, high, left, hits_left)

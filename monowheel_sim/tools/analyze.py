@@ -733,6 +733,8 @@ def _monte_carlo(args: argparse.Namespace) -> int:
         'with the frame hanging; within each vehicle\'s actuator limits.', '',
         f'- frame {args.criterion}: **{r.hits} of {r.n}** vehicles, probability '
         f'{r.probability:.4f}, 95 % Wilson interval [{r.low:.4f}, {r.high:.4f}]',
+        f'- tyres that slid or lifted off during the brake (a skid, outside the rolling model): '
+        f'{r.left_rolling} of {r.n}, {r.hits_left_rolling} of them among the hits',
         f'- draws the model refuses (an invalid parameter combination), left out: {r.invalid}',
         f'- computed in {seconds:.1f} s'
         + ('' if args.workers is None and args.scheduler is None else
