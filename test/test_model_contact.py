@@ -34,6 +34,7 @@ import dataclasses
 import math
 from typing import Any
 
+from model_helpers import energy_balance, random_params
 import numpy as np
 import pytest
 import sympy as sp
@@ -159,22 +160,7 @@ def derivation() -> dict[str, Any]:
     }
 
 
-def _random_params(rng: np.random.Generator) -> MonowheelParams:
-    R = rng.uniform(0.5, 1.2)
-    Ri = R * rng.uniform(0.7, 0.98)
-    mu_s = rng.uniform(0.1, 1.2)
-    return MonowheelParams(
-        wheel_radius=R, wheel_mass=rng.uniform(10, 80), wheel_inertia=rng.uniform(5, 40),
-        body_mass=rng.uniform(60, 250), body_cog_distance=rng.uniform(0.05, 0.6 * R),
-        body_cog_angle=rng.uniform(1.0, 2.1), body_inertia=rng.uniform(2, 30),
-        rim_drive_radius=Ri, pinion_radius=Ri * rng.uniform(0.03, 0.3),
-        gear_ratio=rng.uniform(1, 10), pinion_inertia=rng.uniform(0, 0.01),
-        engine_inertia=rng.uniform(0, 0.01), rolling_resistance_length=rng.uniform(0, 0.03),
-        air_drag_coefficient=rng.uniform(0, 1), bearing_damping=rng.uniform(0, 3),
-        gravity=rng.uniform(9, 10.5), drag_height=rng.uniform(0.2, 1.8),
-        drivetrain_efficiency=rng.uniform(0.6, 1.0), friction_coefficient=mu_s,
-        kinetic_friction_coefficient=mu_s * rng.uniform(0.5, 1.0),
-        road_grade=rng.uniform(-0.5, 0.5))
+
 
 
 def _args(p: MonowheelParams, x: Sequence[float], ce: float, cb: float, fe: float, sr: float,
@@ -217,7 +203,7 @@ def test_loose_tyre_accelerations_match_symbolic_derivation(contact, derivation)
     worst = 0.0
     evaluated = 0
     for _ in range(200):
-        p = _random_params(rng)
+        p = random_params(rng, contact=True)
         model = MonowheelModel(p)
         x = _random_state(rng, contact)
         ce = rng.uniform(-20, 20)
@@ -260,7 +246,7 @@ def test_rolling_on_a_grade_matches_symbolic_derivation(derivation):
     rng = np.random.default_rng(15)
     worst = 0.0
     for _ in range(200):
-        p = _random_params(rng)
+        p = random_params(rng, contact=True)
         assert p.road_grade != 0.0
         model = MonowheelModel(p)
         x = _random_state(rng, 'rolling')
@@ -290,7 +276,7 @@ def test_sliding_with_stuck_elements_matches_symbolic_derivation(stuck, derivati
     rng = np.random.default_rng(8)
     worst = 0.0
     for _ in range(100):
-        p = _random_params(rng)
+        p = random_params(rng, contact=True)
         model = MonowheelModel(p)
         th1, _, w1, w2, _, u, _, _ = _random_state(rng, 'sliding')
         if stuck != 'brake locked':
@@ -356,7 +342,7 @@ def test_energy_rate_is_the_total_power_in_each_mode(contact):
     worst = 0.0
     hits = 0
     for _ in range(150):
-        p = _random_params(rng)
+        p = random_params(rng, contact=True)
         if contact == 'rolling':  # more grip, so that most random states roll
             p = dataclasses.replace(p, friction_coefficient=4.0)
         model = MonowheelModel(p)
@@ -394,17 +380,7 @@ def _phases(states: np.ndarray) -> list[str]:
     return out
 
 
-def _balance(model: MonowheelModel, result: Any) -> tuple[float, dict[str, float]]:
-    """E(T) - E(0) and the trapezoid integral of each agent's power over the run."""
-    dt = result.time[1] - result.time[0]
-    work = dict.fromkeys(KEYS, 0.0)
-    for k in range(len(result.time) - 1):
-        ce, cb = result.engine_torque[k], result.brake_torque[k]
-        a = model.evaluate(result.state[k], ce, cb)
-        b = model.evaluate(result.state[k + 1], ce, cb)
-        for key in KEYS:
-            work[key] += 0.5 * dt * (getattr(a, key) + getattr(b, key))
-    return model.energy(result.state[-1]) - model.energy(result.state[0]), work
+
 
 
 LOSSY = MonowheelParams(drag_height=1.1, drivetrain_efficiency=0.85, bearing_damping=2.0)
@@ -428,7 +404,7 @@ def test_energy_balance_along_a_run_in_each_mode(contact, params, duration, coup
     result = simulate(model, duration, dt=2e-4, engine_torque=couples[0],
                       brake_torque=couples[1], initial_state=x0)
     assert _phases(result.state) == [contact]  # the whole run in the one mode
-    delta, work = _balance(model, result)
+    delta, work = energy_balance(model, result, KEYS)
     scale = sum(abs(w) for w in work.values())
     assert work['drag_power'] < 0.0 and work['damping_power'] < 0.0
     if contact == 'sliding':
@@ -485,7 +461,7 @@ def test_landing_impact_obeys_its_law_and_never_adds_energy(derivation):
     kinds = dict.fromkeys(('stick', 'slide', 'reverse'), 0)
     worst_gain = -math.inf
     for _ in range(400):
-        p = _random_params(rng)
+        p = random_params(rng, contact=True)
         model = MonowheelModel(p)
         th1 = rng.uniform(-math.pi, math.pi)
         w1, w2 = rng.uniform(-6, 6, size=2)

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import dataclasses
 
+from model_helpers import energy_balance
 import numpy as np
 import pytest
 
@@ -54,18 +55,7 @@ def test_energy_is_zero_at_rest_with_cog_lowest_and_grows_with_tilt():
         p.pendulum_moment * (1.0 - np.cos(0.5)), rel=1e-12)
 
 
-def _balance(model: MonowheelModel, result) -> tuple[float, dict[str, float]]:
-    """E(T) - E(0) and the trapezoid integral of each agent's power over the run."""
-    dt = result.time[1] - result.time[0]
-    work = dict.fromkeys(KEYS, 0.0)
-    for k in range(len(result.time) - 1):
-        # Inputs are held over [t_k, t_k+1): evaluate both ends with the step's own request.
-        ce, cb = result.engine_torque[k], result.brake_torque[k]
-        a = model.evaluate(result.state[k], ce, cb)
-        b = model.evaluate(result.state[k + 1], ce, cb)
-        for key in KEYS:
-            work[key] += 0.5 * dt * (getattr(a, key) + getattr(b, key))
-    return model.energy(result.state[-1]) - model.energy(result.state[0]), work
+
 
 
 @pytest.mark.parametrize('variant', ['full', 'paper'])
@@ -85,7 +75,7 @@ def test_energy_balance_with_every_input_and_loss(variant):
     assert np.all(result.state[:, 3] > 0.0)  # keeps rolling: smooth, no stick events
     assert np.all(result.state[:, 3] > result.state[:, 2])  # no relative stop either
     assert np.max(np.abs(result.state[:, 0])) < 1.0  # and the frame never loops
-    delta, work = _balance(model, result)
+    delta, work = energy_balance(model, result, KEYS)
     total = sum(work.values())
     scale = sum(abs(w) for w in work.values())
     assert work['engine_power'] != 0.0
@@ -122,7 +112,7 @@ def test_energy_balance_across_a_stop_and_a_brake_lock():
     result = simulate(model, 6.0, dt=2e-4, brake_torque=lambda t: 0.0 if t < 0.5 else 120.0,
                       initial_state=(0.0, 0.0, 0.0, 2.0))
     assert result.state[-1, 3] == 0.0  # stopped for good
-    delta, work = _balance(model, result)
+    delta, work = energy_balance(model, result, KEYS)
     scale = sum(abs(w) for w in work.values())
     assert abs(delta - sum(work.values())) < 1e-4 * scale
 
@@ -135,7 +125,7 @@ def test_energy_balance_through_the_rev_limiter():
     result = simulate(model, 6.0, dt=2e-4, engine_torque=3.0, initial_state=(0.0, 0.0, 0.0, w0))
     modes = {model.evaluate(x, 3.0, 0.0).mode[2] for x in result.state[::50]}
     assert HOLD in modes and CUT in modes  # held, and carried beyond by the frame's swing
-    delta, work = _balance(model, result)
+    delta, work = energy_balance(model, result, KEYS)
     scale = sum(abs(w) for w in work.values())
     # As across stops: where the speed comes back to the limit the held couple starts at once,
     # and the trapezoid over that step is off by up to half a step of the jump in power.
@@ -149,7 +139,7 @@ def test_energy_balance_while_the_drivetrain_friction_sticks_and_slips():
     assert np.all(result.state[:, 3] == 0.0)  # the wheel never moves
     stuck = result.state[:, 2] == 0.0
     assert stuck[1:].any() and (~stuck[1:]).any()
-    delta, work = _balance(model, result)
+    delta, work = energy_balance(model, result, KEYS)
     assert work['drivetrain_power'] < 0.0
     scale = sum(abs(w) for w in work.values())
     assert abs(delta - sum(work.values())) < 1e-4 * scale

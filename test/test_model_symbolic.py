@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import math
 
+from model_helpers import random_params
 import numpy as np
 import pytest
 import sympy as sp
@@ -153,20 +154,6 @@ class _LinearSolution:
         return tuple(np.linalg.solve(A, b))
 
 
-def _random_params(rng: np.random.Generator) -> MonowheelParams:
-    R = rng.uniform(0.5, 1.2)
-    Ri = R * rng.uniform(0.7, 0.98)
-    return MonowheelParams(
-        wheel_radius=R, wheel_mass=rng.uniform(10, 80), wheel_inertia=rng.uniform(5, 40),
-        body_mass=rng.uniform(60, 250), body_cog_distance=rng.uniform(0.05, 0.6 * R),
-        body_cog_angle=rng.uniform(1.0, 2.1), body_inertia=rng.uniform(2, 30),
-        rim_drive_radius=Ri, pinion_radius=Ri * rng.uniform(0.03, 0.3),
-        gear_ratio=rng.uniform(1, 10), pinion_inertia=rng.uniform(0, 0.01),
-        engine_inertia=rng.uniform(0, 0.01), rolling_resistance_length=rng.uniform(0, 0.03),
-        air_drag_coefficient=rng.uniform(0, 1), bearing_damping=rng.uniform(0, 3),
-        gravity=rng.uniform(9, 10.5), drag_height=rng.uniform(0.2, 1.8),
-        drivetrain_efficiency=rng.uniform(0.6, 1.0))
-
 
 def _values(p: MonowheelParams, ce: float, cb: float, sr: float, sb: float,
             fe: float = 1.0) -> dict:
@@ -214,7 +201,7 @@ def test_slip_accelerations_match_symbolic_derivation(variant, full_slip, paper_
     rng = np.random.default_rng(20091127)
     worst = 0.0
     for _ in range(200):
-        p = _random_params(rng)
+        p = random_params(rng)
         model = MonowheelModel(p, variant, ideal_rolling=True)
         th1 = rng.uniform(-math.pi, math.pi)
         th2 = rng.uniform(-10, 10)
@@ -235,7 +222,7 @@ def test_full_normal_and_tangential_forces_match_momentum_balance():
     fy_fn = sp.lambdify([*SYM.values(), th1s, w1s, w2s, a1s], fy_expr, 'math')
     rng = np.random.default_rng(7)
     for _ in range(50):
-        p = _random_params(rng)
+        p = random_params(rng)
         model = MonowheelModel(p, ideal_rolling=True)
         x = (rng.uniform(-3, 3), 0.0, *rng.uniform(0.5, 5, size=2))
         e = model.evaluate(x, 3.0, 0.0, apply_limits=False)
@@ -304,7 +291,7 @@ def test_held_engine_couple_matches_symbolic_derivation(variant):
         res = [r.subs(a2s, 0) for r in _paper_residuals(False, engine_reaction=True)]
     fn = _LinearSolution(res, [a1s, LAM])
     for _ in range(40):
-        p = _random_params(rng)
+        p = random_params(rng)
         model = MonowheelModel(p, variant, ideal_rolling=True)
         th1 = rng.uniform(-0.5, 0.5)
         w1 = rng.uniform(-0.5, 0.5)
@@ -340,7 +327,7 @@ def test_printed_variant_is_eqs_20_and_21_as_printed():
     rng = np.random.default_rng(2009)
     worst = 0.0
     for _ in range(200):
-        p = _random_params(rng)
+        p = random_params(rng)
         model = MonowheelModel(p, 'printed', ideal_rolling=True)
         th1 = rng.uniform(-math.pi, math.pi)
         w1, w2 = rng.uniform(-6, 6, size=2)
